@@ -1,0 +1,81 @@
+#include "io/json_util.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "common/check.h"
+
+namespace rigrecon::io {
+
+std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot open '" + path + "' for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError("error reading '" + path + "'");
+  return ss.str();
+}
+
+void WriteTextFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw InputError("cannot open '" + path + "' for writing");
+  out << text;
+  out.flush();
+  if (!out) throw InputError("error writing '" + path + "'");
+}
+
+Json ParseJson(const std::string& text, const std::string& what) {
+  try {
+    return Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    throw InputError(what + ": invalid JSON: " + e.what());
+  }
+}
+
+Eigen::VectorXd JsonToVector(const Json& j, int size, const std::string& what) {
+  if (!j.is_array() || static_cast<int>(j.size()) != size) {
+    throw InputError(what + ": expected an array of " + std::to_string(size) + " numbers");
+  }
+  Eigen::VectorXd v(size);
+  for (int i = 0; i < size; ++i) {
+    if (!j[i].is_number()) throw InputError(what + ": element " + std::to_string(i) + " is not a number");
+    v[i] = j[i].get<double>();
+    if (!std::isfinite(v[i])) throw InputError(what + ": element " + std::to_string(i) + " is not finite");
+  }
+  return v;
+}
+
+Eigen::MatrixXd JsonToMatrix(const Json& j, int rows, int cols, const std::string& what) {
+  if (!j.is_array() || static_cast<int>(j.size()) != rows) {
+    throw InputError(what + ": expected " + std::to_string(rows) + " rows of " + std::to_string(cols));
+  }
+  Eigen::MatrixXd m(rows, cols);
+  for (int r = 0; r < rows; ++r) {
+    m.row(r) = JsonToVector(j[r], cols, what + " row " + std::to_string(r)).transpose();
+  }
+  return m;
+}
+
+Json VectorToJson(const Eigen::VectorXd& v) {
+  Json j = Json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) j.push_back(v[i]);
+  return j;
+}
+
+Json MatrixToJson(const Eigen::MatrixXd& m) {
+  Json j = Json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) j.push_back(VectorToJson(m.row(r).transpose()));
+  return j;
+}
+
+void RequireFormat(const Json& j, const std::string& expected, const std::string& what) {
+  if (!j.is_object()) throw InputError(what + ": top level is not a JSON object");
+  const auto it = j.find("format");
+  if (it == j.end() || !it->is_string()) throw InputError(what + ": missing \"format\" (expected \"" + expected + "\")");
+  if (it->get<std::string>() != expected) {
+    throw InputError(what + ": format is \"" + it->get<std::string>() + "\", expected \"" + expected + "\"");
+  }
+}
+
+}  // namespace rigrecon::io

@@ -12,3 +12,11 @@ void CheckFailed(const char* file, int line, const char* condition, const std::s
 }
 
 }  // namespace rigrecon::internal
+
+namespace rigrecon {
+namespace {
+int g_exit_code = 0;
+}
+void SetExitCodeOfLastCommand(int code) { g_exit_code = code; }
+int ExitCodeOfLastCommand() { return g_exit_code; }
+}  // namespace rigrecon

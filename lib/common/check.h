@@ -45,3 +45,10 @@ class CheckMessage {
 #define RIGRECON_CHECK_LE(a, b) RIGRECON_CHECK((a) <= (b)) << #a " = " << (a) << ", " #b " = " << (b) << ". "
 #define RIGRECON_CHECK_LT(a, b) RIGRECON_CHECK((a) < (b)) << #a " = " << (a) << ", " #b " = " << (b) << ". "
 #define RIGRECON_CHECK_GE(a, b) RIGRECON_CHECK((a) >= (b)) << #a " = " << (a) << ", " #b " = " << (b) << ". "
+
+namespace rigrecon {
+// Subcommand callbacks (CLI11) report their exit status here; main() returns it. 0 = success,
+// 1 = the command ran but its result failed a check it was asked to make (e.g. a solver status not OK).
+void SetExitCodeOfLastCommand(int code);
+int ExitCodeOfLastCommand();
+}  // namespace rigrecon

@@ -1,0 +1,39 @@
+// rigrecon-eval: scores a result against ground truth.
+//   rigrecon-eval planar   --result RESULT.json --truth TRUTH.json [--json OUT.json]
+//   rigrecon-eval refplane --result RESULT.json --truth TRUTH.json [--json OUT.json]
+// Each solver library registers its own subcommand (RegisterEvalCommand); this file only dispatches.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "common/check.h"
+#if RIGRECON_HAVE_PLANAR_CLI
+#include "planar/planar_cli.h"
+#endif
+#if RIGRECON_HAVE_REFPLANE_CLI
+#include "refplane/refplane_cli.h"
+#endif
+
+int main(int argc, char** argv) {
+  CLI::App app{"rigrecon-eval: score a result against ground truth after the gauge alignment of MATH.md A.9 / B.9"};
+  app.require_subcommand(1);
+#if RIGRECON_HAVE_PLANAR_CLI
+  rigrecon::planar::RegisterEvalCommand(app);
+#endif
+#if RIGRECON_HAVE_REFPLANE_CLI
+  rigrecon::refplane::RegisterEvalCommand(app);
+#endif
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const rigrecon::InputError& e) {
+    std::fprintf(stderr, "rigrecon-eval: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rigrecon-eval: internal error: %s\n", e.what());
+    return 3;
+  }
+  return rigrecon::ExitCodeOfLastCommand();
+}

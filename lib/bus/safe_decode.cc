@@ -1,0 +1,164 @@
+#include "bus/safe_decode.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace rigrecon::bus {
+namespace {
+
+using layout::Field;
+using layout::Kind;
+using layout::Type;
+
+std::size_t PrimitiveSize(Kind k) {
+  switch (k) {
+    case Kind::kInt8: case Kind::kBool: case Kind::kByte: return 1;
+    case Kind::kInt16: return 2;
+    case Kind::kInt32: case Kind::kFloat: return 4;
+    case Kind::kInt64: case Kind::kDouble: return 8;
+    case Kind::kString: case Kind::kStruct: return 0;
+  }
+  return 0;
+}
+
+uint64_t ReadBigEndian(const uint8_t* p, std::size_t n) {
+  uint64_t v = 0;
+  for (std::size_t i = 0; i < n; ++i) v = (v << 8) | p[i];
+  return v;
+}
+
+int64_t ReadSigned(const uint8_t* p, Kind k) {
+  switch (k) {
+    case Kind::kInt8: return static_cast<int8_t>(p[0]);
+    case Kind::kInt16: return static_cast<int16_t>(ReadBigEndian(p, 2));
+    case Kind::kInt32: return static_cast<int32_t>(ReadBigEndian(p, 4));
+    case Kind::kInt64: return static_cast<int64_t>(ReadBigEndian(p, 8));
+    default: return 0;
+  }
+}
+
+// Smallest number of bytes one element of `type` can occupy on the wire (every array empty, strings "").
+std::size_t MinWireSize(const Type& type, int depth) {
+  if (depth > 16) return 1;
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < type.num_fields; ++i) {
+    const Field& f = type.fields[i];
+    bool variable = false;
+    int64_t fixed = 1;
+    for (int d = 0; d < f.num_dims; ++d) {
+      if (f.dims[d].field_index >= 0) variable = true;
+      else fixed *= f.dims[d].fixed;
+    }
+    if (variable) continue;  // may be empty
+    std::size_t one = f.kind == Kind::kString ? 5 : f.kind == Kind::kStruct ? MinWireSize(*f.type, depth + 1) : PrimitiveSize(f.kind);
+    total += static_cast<std::size_t>(fixed) * one;
+  }
+  return total;
+}
+
+class Walker {
+ public:
+  Walker(const uint8_t* data, std::size_t size, const DecodeLimits& limits) : p_(data), end_(data + size), limits_(limits) {}
+
+  WireCheck Walk(const Type& type, int depth, const std::string& path) {
+    if (depth > limits_.max_depth) return {RejectReason::kLengthOverCap, path + ": nesting deeper than " + std::to_string(limits_.max_depth)};
+    int64_t values[64] = {};
+    if (type.num_fields > 64) return {RejectReason::kDecodeFailed, std::string(type.name) + ": too many fields"};
+    for (std::size_t i = 0; i < type.num_fields; ++i) {
+      const Field& f = type.fields[i];
+      const std::string fpath = path.empty() ? f.name : path + "." + f.name;
+      int64_t count = 1;
+      for (int d = 0; d < f.num_dims; ++d) {
+        const int64_t n = f.dims[d].field_index >= 0 ? values[f.dims[d].field_index] : f.dims[d].fixed;
+        if (n < 0) return {RejectReason::kNegativeLength, fpath + ": declared length " + std::to_string(n)};
+        if (n > limits_.max_array_elements || (n > 0 && count > limits_.max_array_elements / n)) {
+          return {RejectReason::kLengthOverCap, fpath + ": declared length " + std::to_string(n) + " > cap " +
+                                                    std::to_string(limits_.max_array_elements)};
+        }
+        count *= n;
+      }
+      const std::size_t remaining = static_cast<std::size_t>(end_ - p_);
+      if (f.kind == Kind::kString) {
+        if (static_cast<std::size_t>(count) * 5 > remaining) return OverBuffer(fpath, count, 5, remaining);
+        for (int64_t e = 0; e < count; ++e) {
+          if (static_cast<std::size_t>(end_ - p_) < 4) return OverBuffer(fpath, 1, 4, static_cast<std::size_t>(end_ - p_));
+          const int64_t len = static_cast<int32_t>(ReadBigEndian(p_, 4));
+          p_ += 4;
+          if (len < 1) return {RejectReason::kBadString, fpath + ": string length " + std::to_string(len)};
+          if (len > limits_.max_string_bytes) {
+            return {RejectReason::kLengthOverCap, fpath + ": string length " + std::to_string(len) + " > cap " +
+                                                      std::to_string(limits_.max_string_bytes)};
+          }
+          if (static_cast<std::size_t>(len) > static_cast<std::size_t>(end_ - p_)) {
+            return OverBuffer(fpath, len, 1, static_cast<std::size_t>(end_ - p_));
+          }
+          if (p_[len - 1] != 0) return {RejectReason::kBadString, fpath + ": string not NUL-terminated"};
+          p_ += len;
+        }
+      } else if (f.kind == Kind::kStruct) {
+        const std::size_t min_size = std::max<std::size_t>(1, MinWireSize(*f.type, 0));
+        if (static_cast<std::size_t>(count) > remaining / min_size) return OverBuffer(fpath, count, min_size, remaining);
+        for (int64_t e = 0; e < count; ++e) {
+          WireCheck c = Walk(*f.type, depth + 1, f.num_dims ? fpath + "[" + std::to_string(e) + "]" : fpath);
+          if (!c.ok()) return c;
+        }
+      } else {
+        const std::size_t sz = PrimitiveSize(f.kind);
+        if (static_cast<std::size_t>(count) > remaining / sz) return OverBuffer(fpath, count, sz, remaining);
+        if (f.num_dims == 0 && (f.kind == Kind::kInt8 || f.kind == Kind::kInt16 || f.kind == Kind::kInt32 || f.kind == Kind::kInt64)) {
+          values[i] = ReadSigned(p_, f.kind);
+        }
+        if (limits_.reject_non_finite && (f.kind == Kind::kFloat || f.kind == Kind::kDouble)) {
+          for (int64_t e = 0; e < count; ++e) {
+            double v;
+            if (f.kind == Kind::kFloat) {
+              const uint32_t bits = static_cast<uint32_t>(ReadBigEndian(p_ + e * 4, 4));
+              float fv;
+              std::memcpy(&fv, &bits, 4);
+              v = fv;
+            } else {
+              const uint64_t bits = ReadBigEndian(p_ + e * 8, 8);
+              std::memcpy(&v, &bits, 8);
+            }
+            if (!std::isfinite(v)) return {RejectReason::kNonFinite, fpath + "[" + std::to_string(e) + "] is not finite"};
+          }
+        }
+        p_ += static_cast<std::size_t>(count) * sz;
+      }
+    }
+    return {};
+  }
+
+  std::size_t remaining() const { return static_cast<std::size_t>(end_ - p_); }
+
+ private:
+  static WireCheck OverBuffer(const std::string& path, int64_t count, std::size_t each, std::size_t remaining) {
+    return {RejectReason::kLengthOverBuffer, path + ": declared " + std::to_string(count) + " x " + std::to_string(each) +
+                                                 " bytes, " + std::to_string(remaining) + " left"};
+  }
+
+  const uint8_t* p_;
+  const uint8_t* end_;
+  const DecodeLimits& limits_;
+};
+
+}  // namespace
+
+WireCheck CheckWire(const layout::Type& type, int64_t hash, const void* data, std::size_t size, const DecodeLimits& limits) {
+  if (size > limits.max_message_bytes) {
+    return {RejectReason::kTooLarge, std::to_string(size) + " bytes > cap " + std::to_string(limits.max_message_bytes)};
+  }
+  if (size < 8 || data == nullptr) return {RejectReason::kTruncated, std::to_string(size) + " bytes, no fingerprint"};
+  const auto* bytes = static_cast<const uint8_t*>(data);
+  if (static_cast<int64_t>(ReadBigEndian(bytes, 8)) != hash) {
+    return {RejectReason::kWrongType, std::string("fingerprint is not ") + type.name};
+  }
+  Walker walker(bytes + 8, size - 8, limits);
+  WireCheck c = walker.Walk(type, 0, "");
+  if (!c.ok()) return c;
+  if (walker.remaining() != 0) return {RejectReason::kTrailingBytes, std::to_string(walker.remaining()) + " bytes after the last field"};
+  return {};
+}
+
+}  // namespace rigrecon::bus

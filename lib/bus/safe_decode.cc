@@ -1,8 +1,11 @@
 #include "bus/safe_decode.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
+#include <vector>
 
 namespace rigrecon::bus {
 namespace {
@@ -59,7 +62,8 @@ std::size_t MinWireSize(const Type& type, int depth) {
 
 class Walker {
  public:
-  Walker(const uint8_t* data, std::size_t size, const DecodeLimits& limits) : p_(data), end_(data + size), limits_(limits) {}
+  Walker(const uint8_t* data, std::size_t size, const DecodeLimits& limits, std::vector<std::string>* dump = nullptr)
+      : p_(data), end_(data + size), limits_(limits), dump_(dump) {}
 
   WireCheck Walk(const Type& type, int depth, const std::string& path) {
     if (depth > limits_.max_depth) return {RejectReason::kLengthOverCap, path + ": nesting deeper than " + std::to_string(limits_.max_depth)};
@@ -69,8 +73,10 @@ class Walker {
       const Field& f = type.fields[i];
       const std::string fpath = path.empty() ? f.name : path + "." + f.name;
       int64_t count = 1;
+      int64_t dimv[4] = {};
       for (int d = 0; d < f.num_dims; ++d) {
         const int64_t n = f.dims[d].field_index >= 0 ? values[f.dims[d].field_index] : f.dims[d].fixed;
+        dimv[d] = n;
         if (n < 0) return {RejectReason::kNegativeLength, fpath + ": declared length " + std::to_string(n)};
         if (n > limits_.max_array_elements || (n > 0 && count > limits_.max_array_elements / n)) {
           return {RejectReason::kLengthOverCap, fpath + ": declared length " + std::to_string(n) + " > cap " +
@@ -94,13 +100,14 @@ class Walker {
             return OverBuffer(fpath, len, 1, static_cast<std::size_t>(end_ - p_));
           }
           if (p_[len - 1] != 0) return {RejectReason::kBadString, fpath + ": string not NUL-terminated"};
+          if (dump_) dump_->push_back(ElementPath(f, fpath, e, dimv) + "=" + std::string(reinterpret_cast<const char*>(p_), len - 1));
           p_ += len;
         }
       } else if (f.kind == Kind::kStruct) {
         const std::size_t min_size = std::max<std::size_t>(1, MinWireSize(*f.type, 0));
         if (static_cast<std::size_t>(count) > remaining / min_size) return OverBuffer(fpath, count, min_size, remaining);
         for (int64_t e = 0; e < count; ++e) {
-          WireCheck c = Walk(*f.type, depth + 1, f.num_dims ? fpath + "[" + std::to_string(e) + "]" : fpath);
+          WireCheck c = Walk(*f.type, depth + 1, ElementPath(f, fpath, e, dimv));
           if (!c.ok()) return c;
         }
       } else {
@@ -124,6 +131,9 @@ class Walker {
             if (!std::isfinite(v)) return {RejectReason::kNonFinite, fpath + "[" + std::to_string(e) + "] is not finite"};
           }
         }
+        if (dump_) {
+          for (int64_t e = 0; e < count; ++e) dump_->push_back(ElementPath(f, fpath, e, dimv) + "=" + PrimitiveText(p_ + e * sz, f.kind));
+        }
         p_ += static_cast<std::size_t>(count) * sz;
       }
     }
@@ -133,6 +143,35 @@ class Walker {
   std::size_t remaining() const { return static_cast<std::size_t>(end_ - p_); }
 
  private:
+  // "name[i][j]" for flat element e of a (possibly multi-dimensional) field; the dims are known to be valid here.
+  static std::string ElementPath(const Field& f, const std::string& fpath, int64_t e, const int64_t* dimv) {
+    if (f.num_dims == 0) return fpath;
+    int64_t index[4] = {};
+    for (int d = f.num_dims - 1; d >= 0; --d) {
+      index[d] = dimv[d] > 0 ? e % dimv[d] : 0;
+      e = dimv[d] > 0 ? e / dimv[d] : 0;
+    }
+    std::string out = fpath;
+    char buf[24];
+    for (int d = 0; d < f.num_dims; ++d) {
+      std::snprintf(buf, sizeof buf, "[%lld]", static_cast<long long>(index[d]));
+      out.append(buf);
+    }
+    return out;
+  }
+  // Canonical text of one primitive (the interop check compares it with Java's and Python's decoding):
+  // integers in decimal, float/double as the hex of their IEEE bits.
+  static std::string PrimitiveText(const uint8_t* p, Kind k) {
+    char buf[32];
+    switch (k) {
+      case Kind::kFloat: std::snprintf(buf, sizeof buf, "f%08llx", static_cast<unsigned long long>(ReadBigEndian(p, 4))); break;
+      case Kind::kDouble: std::snprintf(buf, sizeof buf, "d%016llx", static_cast<unsigned long long>(ReadBigEndian(p, 8))); break;
+      case Kind::kBool: std::snprintf(buf, sizeof buf, "%d", p[0] ? 1 : 0); break;
+      default: std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(k == Kind::kByte ? static_cast<int8_t>(p[0]) : ReadSigned(p, k)));
+    }
+    return buf;
+  }
+
   static WireCheck OverBuffer(const std::string& path, int64_t count, std::size_t each, std::size_t remaining) {
     return {RejectReason::kLengthOverBuffer, path + ": declared " + std::to_string(count) + " x " + std::to_string(each) +
                                                  " bytes, " + std::to_string(remaining) + " left"};
@@ -141,6 +180,7 @@ class Walker {
   const uint8_t* p_;
   const uint8_t* end_;
   const DecodeLimits& limits_;
+  std::vector<std::string>* dump_;
 };
 
 }  // namespace
@@ -159,6 +199,26 @@ WireCheck CheckWire(const layout::Type& type, int64_t hash, const void* data, st
   if (!c.ok()) return c;
   if (walker.remaining() != 0) return {RejectReason::kTrailingBytes, std::to_string(walker.remaining()) + " bytes after the last field"};
   return {};
+}
+
+}  // namespace rigrecon::bus
+
+namespace rigrecon::bus {
+
+std::string DumpWire(const layout::Type& type, int64_t hash, const void* data, std::size_t size) {
+  DecodeLimits limits;
+  limits.reject_non_finite = false;
+  limits.max_message_bytes = size;
+  limits.max_array_elements = 1 << 30;
+  limits.max_string_bytes = 1 << 30;
+  if (size < 8 || static_cast<int64_t>(ReadBigEndian(static_cast<const uint8_t*>(data), 8)) != hash) return "";
+  std::vector<std::string> lines;
+  Walker walker(static_cast<const uint8_t*>(data) + 8, size - 8, limits, &lines);
+  if (!walker.Walk(type, 0, "").ok() || walker.remaining() != 0) return "";
+  std::sort(lines.begin(), lines.end());
+  std::string out;
+  for (const auto& l : lines) out += l + "\n";
+  return out;
 }
 
 }  // namespace rigrecon::bus

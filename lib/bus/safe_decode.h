@@ -34,6 +34,11 @@ struct WireCheck {
 WireCheck CheckWire(const layout::Type& type, int64_t hash, const void* data, std::size_t size,
                     const DecodeLimits& limits);
 
+// Every field of a valid datagram as sorted "path=value" lines (integers decimal, float/double as the hex of
+// their IEEE bits, e.g. "detections[0].corners[1][0]=d4059000000000000"); "" if it does not walk. Used by the
+// Java/Python interop check, whose dumpers print the same canonical form from their decoded objects.
+std::string DumpWire(const layout::Type& type, int64_t hash, const void* data, std::size_t size);
+
 // CheckWire, then T::decode. On failure `out` is untouched and the reason returned.
 template <class T>
 WireCheck SafeDecode(const void* data, std::size_t size, const DecodeLimits& limits, T* out) {

@@ -1,0 +1,44 @@
+// rigrecon-plot: PNG top view of a planar result (cameras, trajectory, points) against ground truth, and PLY.
+//   rigrecon-plot --result planar_result.json [--truth groundtruth.json] --out topview.png [--ply points.ply]
+#include <cstdio>
+
+#include <CLI/CLI.hpp>
+
+#include "common/check.h"
+#include "io/groundtruth.h"
+#include "viz/topview.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"rigrecon-plot: top view of a planar reconstruction against ground truth (PNG), points as PLY"};
+  std::string result, truth_path, out, ply, title;
+  int size = 900;
+  app.add_option("--result", result, "planar result JSON (rigrecon.planar_result/1)")->required();
+  app.add_option("--truth", truth_path, "ground truth JSON (rigrecon.groundtruth/1)");
+  app.add_option("--out", out, "PNG to write");
+  app.add_option("--ply", ply, "PLY of the reconstructed object points to write");
+  app.add_option("--size", size, "image side in pixels")->check(CLI::Range(200, 8000));
+  app.add_option("--title", title, "title line");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (out.empty() && ply.empty()) throw rigrecon::InputError("nothing to do: give --out and/or --ply");
+    const rigrecon::viz::PlanarTrack est = rigrecon::viz::ReadPlanarTrack(result);
+    std::optional<rigrecon::io::GroundTruth> truth;
+    if (!truth_path.empty()) truth = rigrecon::io::ReadGroundTruth(truth_path);
+    if (!out.empty()) {
+      rigrecon::viz::TopViewOptions options;
+      options.size_px = size;
+      options.title = title;
+      const auto stats = rigrecon::viz::RenderTopView(est, truth ? &*truth : nullptr, options, out);
+      std::printf("wrote %s (%d frames compared, trajectory RMS %.4g, scale %.4g%s)\n", out.c_str(),
+                  stats.frames_compared, stats.trajectory_rms, stats.trajectory_scale, stats.mirrored ? ", mirrored" : "");
+    }
+    if (!ply.empty()) {
+      rigrecon::viz::WritePly(est, ply);
+      std::printf("wrote %s\n", ply.c_str());
+    }
+  } catch (const rigrecon::InputError& e) {
+    std::fprintf(stderr, "rigrecon-plot: error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

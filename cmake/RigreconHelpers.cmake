@@ -8,8 +8,11 @@ target_compile_options(rigrecon_build_options INTERFACE
   $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra>
   $<$<BOOL:${RIGRECON_WERROR}>:-Werror>)
 if(RIGRECON_SANITIZE)
+  # GCC 12 reports -Wmaybe-uninitialized false positives inside libstdc++ (std::regex, std::function) when
+  # AddressSanitizer instruments the code (its documentation warns of this), so that one warning is off here.
   target_compile_options(rigrecon_build_options INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   target_link_options(rigrecon_build_options INTERFACE -fsanitize=address,undefined)
 endif()
 

@@ -1,0 +1,2 @@
+rigrecon_add_library(monitor SOURCES log_summary.cc DEPS rigrecon::bus PRIVATE_DEPS nlohmann_json::nlohmann_json)
+rigrecon_add_test(monitor_test SOURCES log_summary_test.cc DEPS rigrecon::monitor)

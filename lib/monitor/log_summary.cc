@@ -1,0 +1,89 @@
+#include "monitor/log_summary.h"
+
+#include <lcm/lcm-cpp.hpp>
+#include <nlohmann/json.hpp>
+
+#include "bus/router.h"
+#include "common/check.h"
+#include "rigrecon/planar_motion_t.hpp"
+#include "rigrecon/refplane_t.hpp"
+#include "rigrecon/tag_frame_t.hpp"
+
+namespace rigrecon::monitor {
+
+LogSummary SummarizeLog(const std::string& path, const bus::ChannelNames& names) {
+  lcm::LogFile log(path, "r");
+  if (!log.good()) throw InputError("cannot open lcm log '" + path + "'");
+  LogSummary s;
+  bus::MessageRouter router;
+  std::map<std::string, int64_t> last_seq;
+  router.Add<tag_frame_t>(names.TagsPattern(), [&](const tag_frame_t& f, const bus::ReceiveInfo&) {
+    CameraStreamStats& c = s.cameras[f.camera_id];
+    auto it = last_seq.find(f.camera_id);
+    if (it != last_seq.end()) {
+      if (f.seq <= it->second) ++c.seq_restarts;
+      else c.seq_gaps += f.seq - it->second - 1;
+    }
+    last_seq[f.camera_id] = f.seq;
+    if (c.frames == 0) c.first_utime = f.utime;
+    c.last_utime = f.utime;
+    ++c.frames;
+    c.detections += f.num_detections;
+  });
+  router.Add<capture_status_t>(names.CaptureStatusPattern(),
+                               [&](const capture_status_t& m, const bus::ReceiveInfo&) { s.last_capture_status[m.camera_id] = m; });
+  router.Add<reconstruct_status_t>(bus::RegexEscape(names.ReconstructStatus()),
+                                   [&](const reconstruct_status_t& m, const bus::ReceiveInfo&) { s.last_reconstruct_status = m; });
+  router.Add<planar_motion_t>(bus::RegexEscape(names.PlanarMotion()), [&](const planar_motion_t& m, const bus::ReceiveInfo&) {
+    ++s.planar_messages;
+    if (m.status == 0) ++s.planar_ok;
+  });
+  router.Add<refplane_t>(bus::RegexEscape(names.RefPlane()), [&](const refplane_t& m, const bus::ReceiveInfo&) {
+    ++s.refplane_messages;
+    if (m.status == 0) ++s.refplane_ok;
+  });
+  while (const lcm::LogEvent* ev = log.readNextEvent()) {
+    ++s.events;
+    ++s.messages_per_channel[ev->channel];
+    if (ev->datalen < 0) continue;
+    router.Dispatch(ev->data, static_cast<std::size_t>(ev->datalen), {ev->channel, ev->timestamp, static_cast<std::size_t>(ev->datalen)});
+  }
+  s.rejected = router.counters().TotalRejected();
+  return s;
+}
+
+std::string LogSummaryToJson(const LogSummary& s) {
+  nlohmann::json j;
+  j["format"] = "rigrecon.log_summary/1";
+  j["events"] = s.events;
+  j["rejected"] = s.rejected;
+  j["messages_per_channel"] = s.messages_per_channel;
+  for (const auto& [id, c] : s.cameras) {
+    j["cameras"][id] = {{"frames", c.frames}, {"detections", c.detections}, {"seq_gaps", c.seq_gaps},
+                        {"seq_restarts", c.seq_restarts}, {"first_utime", c.first_utime}, {"last_utime", c.last_utime}};
+  }
+  for (const auto& [id, m] : s.last_capture_status) {
+    j["capture_status"][id] = {{"state", m.state}, {"frames", m.frames}, {"published", m.published},
+                               {"dropped", m.dropped}, {"errors", m.errors}, {"fps", m.fps},
+                               {"detect_ms_p50", m.detect_ms_p50}, {"detect_ms_p99", m.detect_ms_p99},
+                               {"latency_ms_p50", m.latency_ms_p50}, {"latency_ms_p99", m.latency_ms_p99},
+                               {"last_error", m.last_error}};
+  }
+  if (s.last_reconstruct_status) {
+    const auto& r = *s.last_reconstruct_status;
+    nlohmann::json rejects = nlohmann::json::object();
+    for (std::size_t i = 0; i < r.reject_reasons.size() && i < r.reject_counts.size(); ++i) rejects[r.reject_reasons[i]] = r.reject_counts[i];
+    j["reconstruct_status"] = {{"state", r.state}, {"accepted", r.accepted}, {"rejected", rejects},
+                               {"windows_solved", r.windows_solved}, {"windows_failed", r.windows_failed},
+                               {"last_planar_status", r.last_planar_status}, {"last_refplane_status", r.last_refplane_status},
+                               {"solve_ms_p50", r.solve_ms_p50}, {"solve_ms_p99", r.solve_ms_p99},
+                               {"latency_ms_p50", r.latency_ms_p50}, {"latency_ms_p99", r.latency_ms_p99}};
+  }
+  j["planar_messages"] = s.planar_messages;
+  j["planar_ok"] = s.planar_ok;
+  j["refplane_messages"] = s.refplane_messages;
+  j["refplane_ok"] = s.refplane_ok;
+  return j.dump(2) + "\n";
+}
+
+}  // namespace rigrecon::monitor

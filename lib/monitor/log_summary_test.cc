@@ -1,0 +1,59 @@
+#include <cstdio>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include "bus/testing/sample_messages.h"
+#include "common/check.h"
+#include "monitor/log_summary.h"
+
+namespace rigrecon::monitor {
+namespace {
+
+template <class T>
+void Write(lcm::LogFile& log, const std::string& channel, const T& msg, int64_t t) {
+  std::vector<uint8_t> buf(static_cast<std::size_t>(msg.getEncodedSize()));
+  msg.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  lcm::LogEvent ev{0, t, channel, static_cast<int32_t>(buf.size()), buf.data()};
+  ASSERT_EQ(log.writeEvent(&ev), 0);
+}
+
+TEST(LogSummary, CountsFramesGapsRestartsAndStatus) {
+  const std::string path = (std::filesystem::temp_directory_path() / "rigrecon_logstat_test.lcm").string();
+  {
+    lcm::LogFile log(path, "w");
+    ASSERT_TRUE(log.good());
+    int64_t t = 1;
+    for (int64_t seq : {0, 1, 2, 4, 5, 0, 1}) {  // one gap (3), one restart
+      tag_frame_t f = bus::testing::MakeFrame("cam0", 1'700'000'000'000'000 + seq, 2);
+      f.seq = seq;
+      Write(log, "TAGS_cam0", f, t++);
+    }
+    Write(log, "TAGS_cam1", bus::testing::MakeFrame("cam1"), t++);
+    Write(log, "CAPTURE_STATUS_cam1", bus::testing::MakeCaptureStatus(), t++);
+    Write(log, "RECONSTRUCT_STATUS", bus::testing::MakeReconstructStatus(), t++);
+    Write(log, "PLANAR_MOTION", bus::testing::MakePlanarMotion(), t++);
+    const uint8_t garbage[5] = {1, 2, 3, 4, 5};
+    lcm::LogEvent ev{0, t++, "TAGS_cam0", 5, const_cast<uint8_t*>(garbage)};
+    log.writeEvent(&ev);
+  }
+  const LogSummary s = SummarizeLog(path, {});
+  EXPECT_EQ(s.events, 12);
+  EXPECT_EQ(s.rejected, 1);
+  EXPECT_EQ(s.cameras.at("cam0").frames, 7);
+  EXPECT_EQ(s.cameras.at("cam0").seq_gaps, 1);
+  EXPECT_EQ(s.cameras.at("cam0").seq_restarts, 1);
+  EXPECT_EQ(s.cameras.at("cam0").detections, 14);
+  EXPECT_EQ(s.cameras.at("cam1").frames, 1);
+  EXPECT_EQ(s.last_capture_status.at("cam1").dropped, 1);
+  ASSERT_TRUE(s.last_reconstruct_status.has_value());
+  EXPECT_EQ(s.planar_messages, 1);
+  EXPECT_EQ(s.planar_ok, 1);
+  EXPECT_NE(LogSummaryToJson(s).find("\"seq_gaps\": 1"), std::string::npos);
+  std::filesystem::remove(path);
+  EXPECT_THROW(SummarizeLog("/nonexistent.lcm", {}), InputError);
+}
+
+}  // namespace
+}  // namespace rigrecon::monitor

@@ -1,0 +1,30 @@
+// rigrecon-logstat: summary of a rig's lcm-log (frames and gaps per camera, last capture and reconstruction
+// status, solver outcomes) as JSON on stdout or into a file.
+//   rigrecon-logstat LOG [--json OUT.json] [--channel-prefix P] [--channel-suffix S]
+#include <cstdio>
+
+#include <CLI/CLI.hpp>
+
+#include "common/check.h"
+#include "io/json_util.h"
+#include "monitor/log_summary.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"rigrecon-logstat: summarise an lcm-log of a rig"};
+  std::string log, json_out;
+  rigrecon::bus::ChannelNames names;
+  app.add_option("log", log, "lcm-log file")->required();
+  app.add_option("--json", json_out, "write the summary here instead of stdout");
+  app.add_option("--channel-prefix", names.prefix, "channel prefix of the rig");
+  app.add_option("--channel-suffix", names.suffix, "channel suffix of the rig");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const std::string text = rigrecon::monitor::LogSummaryToJson(rigrecon::monitor::SummarizeLog(log, names));
+    if (json_out.empty()) std::fputs(text.c_str(), stdout);
+    else rigrecon::io::WriteTextFile(json_out, text);
+  } catch (const rigrecon::InputError& e) {
+    std::fprintf(stderr, "rigrecon-logstat: error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

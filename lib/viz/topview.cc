@@ -204,6 +204,22 @@ TopViewStats RenderTopView(const PlanarTrack& est, const io::GroundTruth* truth,
     Vector2d d_truth = Vector2d::Zero();
     if (tc != nullptr && tc->T_camera_world) {
       const Matrix3d R = tc->T_camera_world->block<3, 3>(0, 0);
+      if (stats.frames_compared > 0 && n.norm() > 1e-12) {
+        // Estimated direction in truth coordinates: in-plane part through the fitted rotation, height kept.
+        const Vector3d nn = n.normalized();
+        const Matrix2d Rot = sim.A / sim.scale;
+        const Vector2d planar = Rot * (V.transpose() * nn);
+        const double up = est.axis.normalized().dot(nn);
+        const Vector3d g = R.row(2).transpose();
+        const Eigen::Matrix<double, 3, 2> Vg = truth->plane_basis;
+        const Vector3d ag = Vg.col(0).cross(Vg.col(1));
+        double best = 180.0;
+        for (double zsign : {1.0, -1.0}) {
+          const Vector3d e = Vg * planar + zsign * up * ag;
+          best = std::min(best, std::acos(std::min(1.0, std::abs(e.normalized().dot(g)))) * 180.0 / M_PI);
+        }
+        stats.camera_direction_error_deg[cam.id] = best;
+      }
       const Vector3d C = -R.transpose() * tc->T_camera_world->block<3, 1>(0, 3);
       d_truth = truth->plane_basis.transpose() * R.row(2).transpose();
       const Vector2d c2 = truth->plane_basis.transpose() * C;
@@ -218,7 +234,13 @@ TopViewStats RenderTopView(const PlanarTrack& est, const io::GroundTruth* truth,
     const double arrow = 0.12 * S / scale;
     if (d_truth.norm() > 0) cv::arrowedLine(img, px(at), px(at + arrow * d_truth), kTruth, 2, cv::LINE_AA, 0, 0.25);
     cv::arrowedLine(img, px(at), px(at + arrow * d_est), kEstimate, 1, cv::LINE_AA, 0, 0.25);
-    cv::putText(img, cam.id, px(at) + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.45, kText, 1, cv::LINE_AA);
+    std::string label = cam.id;
+    if (stats.camera_direction_error_deg.count(cam.id)) {
+      char b[48];
+      std::snprintf(b, sizeof b, " (%.2f deg)", stats.camera_direction_error_deg.at(cam.id));
+      label += b;
+    }
+    cv::putText(img, label, px(at) + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.45, kText, 1, cv::LINE_AA);
     ++row;
   }
   int y = 22;

@@ -44,6 +44,10 @@ struct TopViewStats {
   double trajectory_scale = 0;    // fitted scale est -> truth
   bool mirrored = false;
   int frames_compared = 0;
+  // Per camera (with truth): angle between the true optical axis and the estimated affine viewing direction
+  // (null vector of P's 2x3 block), after the fitted in-plane rotation. Sign and the mirror through the
+  // motion plane are gauges of the affine camera (MATH.md A.9) and are taken as they fit best.
+  std::map<std::string, double> camera_direction_error_deg;
 };
 
 // Renders the PNG; returns the fit statistics. Throws InputError if the file cannot be written.

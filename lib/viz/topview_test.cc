@@ -36,7 +36,26 @@ Fixture Make(bool mirror) {
     const Eigen::Vector2d q = s * M * R * p.head<2>();
     pts[id] = {q.x(), q.y(), s * p.z()};
   }
-  fx.est["cameras"] = {{{"id", "cam0"}, {"P", {{1, 0, 0, 0}, {0, 0, -1, 0}}}, {"points", pts}}};
+  // cam0 looks along world +y (down by 0.3 rad); the estimate's camera sees the same world through the gauge.
+  const double el = 0.3;
+  const Eigen::Vector3d look(0, std::cos(el), -std::sin(el));
+  io::TruthCamera cam;
+  cam.id = "cam0";
+  Eigen::Matrix3d Rcw;
+  Rcw.row(2) = look.transpose();
+  Rcw.row(0) = Eigen::Vector3d(1, 0, 0).transpose();
+  Rcw.row(1) = Rcw.row(2).cross(Rcw.row(0));
+  cam.T_camera_world = Eigen::Matrix4d::Identity();
+  cam.T_camera_world->block<3, 3>(0, 0) = Rcw;
+  cam.T_camera_world->block<3, 1>(0, 3) = -Rcw * Eigen::Vector3d(0, -20, 6);
+  cam.K = Eigen::Vector4d(1000, 1000, 320, 240);
+  fx.gt.cameras.push_back(cam);
+  // Estimated affine rows: world' = s M R world (in plane), so rows p' = p (s M R)^-1 in plane; height kept.
+  Eigen::Matrix3d G = Eigen::Matrix3d::Identity();
+  G.block<2, 2>(0, 0) = s * M * R;
+  G(2, 2) = s;
+  const Eigen::Matrix<double, 2, 3> C = 50 * Rcw.topRows<2>().eval() * G.inverse();
+  fx.est["cameras"] = {{{"id", "cam0"}, {"P", {{C(0, 0), C(0, 1), C(0, 2), 0}, {C(1, 0), C(1, 1), C(1, 2), 0}}}, {"points", pts}}};
   for (int f = 0; f < 50; ++f) {
     const double a = 1.5 * std::sin(0.2 * f);
     const Eigen::Vector2d t(std::cos(0.1 * f), 0.5 * std::sin(0.23 * f));
@@ -66,6 +85,8 @@ TEST(TopView, FitsTheGaugeAndWritesFiles) {
     EXPECT_LT(st.trajectory_rms, 1e-9);
     EXPECT_NEAR(st.trajectory_scale, 2.0, 1e-9);
     EXPECT_EQ(st.mirrored, mirror);
+    ASSERT_EQ(st.camera_direction_error_deg.count("cam0"), 1u);
+    EXPECT_LT(st.camera_direction_error_deg.at("cam0"), 1e-6);
     EXPECT_GT(fs::file_size(dir / "top.png"), 1000u);
     WritePly(track, (dir / "p.ply").string());
     std::ifstream ply(dir / "p.ply");

@@ -65,54 +65,73 @@ class Walker {
   Walker(const uint8_t* data, std::size_t size, const DecodeLimits& limits, std::vector<std::string>* dump = nullptr)
       : p_(data), end_(data + size), limits_(limits), dump_(dump) {}
 
-  WireCheck Walk(const Type& type, int depth, const std::string& path) {
-    if (depth > limits_.max_depth) return {RejectReason::kLengthOverCap, path + ": nesting deeper than " + std::to_string(limits_.max_depth)};
+  // The field path ("detections[2].corners") is only built when it is needed (an error or a dump): a chain of
+  // PathNodes on the stack keeps the walk free of allocations.
+  struct PathNode {
+    const PathNode* parent;
+    const Field* field;
+    int64_t element;        // flat element index, -1 = the whole field
+    const int64_t* dims;    // the field's dimension values
+  };
+  static std::string PathText(const PathNode* node) {
+    if (node == nullptr) return "";
+    std::string head = PathText(node->parent);
+    if (!head.empty()) head += ".";
+    head += node->field->name;
+    if (node->element >= 0) head = ElementPath(*node->field, head, node->element, node->dims);
+    return head;
+  }
+
+  WireCheck Walk(const Type& type, int depth, const PathNode* parent) {
+    if (depth > limits_.max_depth) return {RejectReason::kLengthOverCap, PathText(parent) + ": nesting deeper than " + std::to_string(limits_.max_depth)};
     int64_t values[64] = {};
     if (type.num_fields > 64) return {RejectReason::kDecodeFailed, std::string(type.name) + ": too many fields"};
     for (std::size_t i = 0; i < type.num_fields; ++i) {
       const Field& f = type.fields[i];
-      const std::string fpath = path.empty() ? f.name : path + "." + f.name;
       int64_t count = 1;
       int64_t dimv[4] = {};
+      const PathNode here{parent, &f, -1, dimv};
+      const auto fpath_of = [&here] { return PathText(&here); };
       for (int d = 0; d < f.num_dims; ++d) {
         const int64_t n = f.dims[d].field_index >= 0 ? values[f.dims[d].field_index] : f.dims[d].fixed;
         dimv[d] = n;
-        if (n < 0) return {RejectReason::kNegativeLength, fpath + ": declared length " + std::to_string(n)};
+        if (n < 0) return {RejectReason::kNegativeLength, fpath_of() + ": declared length " + std::to_string(n)};
         if (n > limits_.max_array_elements || (n > 0 && count > limits_.max_array_elements / n)) {
-          return {RejectReason::kLengthOverCap, fpath + ": declared length " + std::to_string(n) + " > cap " +
+          return {RejectReason::kLengthOverCap, fpath_of() + ": declared length " + std::to_string(n) + " > cap " +
                                                     std::to_string(limits_.max_array_elements)};
         }
         count *= n;
       }
       const std::size_t remaining = static_cast<std::size_t>(end_ - p_);
       if (f.kind == Kind::kString) {
-        if (static_cast<std::size_t>(count) * 5 > remaining) return OverBuffer(fpath, count, 5, remaining);
+        if (static_cast<std::size_t>(count) * 5 > remaining) return OverBuffer(fpath_of(), count, 5, remaining);
         for (int64_t e = 0; e < count; ++e) {
-          if (static_cast<std::size_t>(end_ - p_) < 4) return OverBuffer(fpath, 1, 4, static_cast<std::size_t>(end_ - p_));
+          if (static_cast<std::size_t>(end_ - p_) < 4) return OverBuffer(fpath_of(), 1, 4, static_cast<std::size_t>(end_ - p_));
           const int64_t len = static_cast<int32_t>(ReadBigEndian(p_, 4));
           p_ += 4;
-          if (len < 1) return {RejectReason::kBadString, fpath + ": string length " + std::to_string(len)};
+          if (len < 1) return {RejectReason::kBadString, fpath_of() + ": string length " + std::to_string(len)};
           if (len > limits_.max_string_bytes) {
-            return {RejectReason::kLengthOverCap, fpath + ": string length " + std::to_string(len) + " > cap " +
+            return {RejectReason::kLengthOverCap, fpath_of() + ": string length " + std::to_string(len) + " > cap " +
                                                       std::to_string(limits_.max_string_bytes)};
           }
           if (static_cast<std::size_t>(len) > static_cast<std::size_t>(end_ - p_)) {
-            return OverBuffer(fpath, len, 1, static_cast<std::size_t>(end_ - p_));
+            return OverBuffer(fpath_of(), len, 1, static_cast<std::size_t>(end_ - p_));
           }
-          if (p_[len - 1] != 0) return {RejectReason::kBadString, fpath + ": string not NUL-terminated"};
-          if (dump_) dump_->push_back(ElementPath(f, fpath, e, dimv) + "=" + std::string(reinterpret_cast<const char*>(p_), len - 1));
+          if (p_[len - 1] != 0) return {RejectReason::kBadString, fpath_of() + ": string not NUL-terminated"};
+          if (dump_) dump_->push_back(ElementPath(f, fpath_of(), e, dimv) + "=" + std::string(reinterpret_cast<const char*>(p_), len - 1));
           p_ += len;
         }
       } else if (f.kind == Kind::kStruct) {
         const std::size_t min_size = std::max<std::size_t>(1, MinWireSize(*f.type, 0));
-        if (static_cast<std::size_t>(count) > remaining / min_size) return OverBuffer(fpath, count, min_size, remaining);
+        if (static_cast<std::size_t>(count) > remaining / min_size) return OverBuffer(fpath_of(), count, min_size, remaining);
         for (int64_t e = 0; e < count; ++e) {
-          WireCheck c = Walk(*f.type, depth + 1, ElementPath(f, fpath, e, dimv));
+          const PathNode element{parent, &f, f.num_dims ? e : -1, dimv};
+          WireCheck c = Walk(*f.type, depth + 1, &element);
           if (!c.ok()) return c;
         }
       } else {
         const std::size_t sz = PrimitiveSize(f.kind);
-        if (static_cast<std::size_t>(count) > remaining / sz) return OverBuffer(fpath, count, sz, remaining);
+        if (static_cast<std::size_t>(count) > remaining / sz) return OverBuffer(fpath_of(), count, sz, remaining);
         if (f.num_dims == 0 && (f.kind == Kind::kInt8 || f.kind == Kind::kInt16 || f.kind == Kind::kInt32 || f.kind == Kind::kInt64)) {
           values[i] = ReadSigned(p_, f.kind);
         }
@@ -128,11 +147,11 @@ class Walker {
               const uint64_t bits = ReadBigEndian(p_ + e * 8, 8);
               std::memcpy(&v, &bits, 8);
             }
-            if (!std::isfinite(v)) return {RejectReason::kNonFinite, fpath + "[" + std::to_string(e) + "] is not finite"};
+            if (!std::isfinite(v)) return {RejectReason::kNonFinite, fpath_of() + "[" + std::to_string(e) + "] is not finite"};
           }
         }
         if (dump_) {
-          for (int64_t e = 0; e < count; ++e) dump_->push_back(ElementPath(f, fpath, e, dimv) + "=" + PrimitiveText(p_ + e * sz, f.kind));
+          for (int64_t e = 0; e < count; ++e) dump_->push_back(ElementPath(f, fpath_of(), e, dimv) + "=" + PrimitiveText(p_ + e * sz, f.kind));
         }
         p_ += static_cast<std::size_t>(count) * sz;
       }
@@ -195,7 +214,7 @@ WireCheck CheckWire(const layout::Type& type, int64_t hash, const void* data, st
     return {RejectReason::kWrongType, std::string("fingerprint is not ") + type.name};
   }
   Walker walker(bytes + 8, size - 8, limits);
-  WireCheck c = walker.Walk(type, 0, "");
+  WireCheck c = walker.Walk(type, 0, nullptr);
   if (!c.ok()) return c;
   if (walker.remaining() != 0) return {RejectReason::kTrailingBytes, std::to_string(walker.remaining()) + " bytes after the last field"};
   return {};
@@ -214,7 +233,7 @@ std::string DumpWire(const layout::Type& type, int64_t hash, const void* data, s
   if (size < 8 || static_cast<int64_t>(ReadBigEndian(static_cast<const uint8_t*>(data), 8)) != hash) return "";
   std::vector<std::string> lines;
   Walker walker(static_cast<const uint8_t*>(data) + 8, size - 8, limits, &lines);
-  if (!walker.Walk(type, 0, "").ok() || walker.remaining() != 0) return "";
+  if (!walker.Walk(type, 0, nullptr).ok() || walker.remaining() != 0) return "";
   std::sort(lines.begin(), lines.end());
   std::string out;
   for (const auto& l : lines) out += l + "\n";

@@ -1,0 +1,1 @@
+rigrecon_add_benchmark(bus_decode_bench SOURCES bus_decode_bench.cc DEPS rigrecon::bus)

@@ -1,0 +1,68 @@
+// Gauge of the planar-motion reconstruction and its alignment (MATH.md A.9).
+//
+// Image-preserving transformations of a solution (axis frame: a = e3, V = [e1 e2]; both solutions are first
+// expressed in their own axis frame U = [V^T; a^T]):
+//   object frame  s' = (A_S sigma + d_S, sig eps_k z + beta_k)   A_S = (p I + q J) diag(1, eps), sig = |(p, q)|
+//   world frame   X' = (A_P x + d_P, sig eps_k z + beta_k)       A_P = R(phi) A_S
+//   motion        alpha' = phi + eps alpha,   t' = A_P t + d_P - R(alpha') d_S
+//   cameras       C' = C G3^-1, G3 = blkdiag(A_P, sig eps_k);  b' = b - C' (d_P, beta_k)
+// eps = -1 is the global mirror (sense of rotation), eps_k / beta_k the per-camera mirror through the plane and
+// shift along the axis.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "planar/planar_solver.h"
+
+namespace rigrecon::planar {
+
+struct PlanarGauge {
+  int eps = 1;
+  double phi = 0.0;
+  Eigen::Matrix2d A_S = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d d_S = Eigen::Vector2d::Zero();
+  Eigen::Vector2d d_P = Eigen::Vector2d::Zero();
+  std::vector<int> eps_k;       // per camera of the solution it is applied to (+-1)
+  std::vector<double> beta_k;   // per camera, world units of the target
+  double Scale() const;         // sig
+};
+
+// Applies the gauge to every part of the solution (motion, cameras, points). The result reprojects exactly as
+// the input did. The solution's axis/plane_basis must be e3 / [e1 e2] (the solver's output frame).
+void ApplyGauge(const PlanarGauge& gauge, PlanarMotionSolution* solution);
+
+// Rewrites a solution with any axis / plane_basis in the canonical axis frame (a = e3, V = [e1 e2]).
+PlanarMotionSolution ToAxisFrame(const PlanarMotionSolution& solution);
+
+struct PlanarErrors {
+  bool valid = false;
+  std::string message;          // why not valid
+  int eps = 1;
+  double scale = 1.0;           // sig
+  double angle_max_rad = 0.0;   // max_f |alpha_est,f - alpha_gt,f| after alignment
+  double angle_rms_rad = 0.0;
+  double t_rel = 0.0;           // RMS translation error / RMS spread of t_gt
+  double points_rel = 0.0;      // RMS 3-D point error / RMS spread of the GT points
+  double camera_rel = 0.0;      // max_k ||C_gt - C_e G3^-1|| / ||C_gt||  (C = P[:, :3])
+  double camera_translation_rel = 0.0;  // max_k |b_gt - b_e'| / (||C_gt||_2 * spread of GT points)
+  int num_frames = 0, num_points = 0, num_cameras = 0;  // matched
+};
+
+// Scores `estimate` against `truth` (A.9): frames matched by utime, cameras by id, points by (camera, id) --
+// a truth camera without the id looks it up in any truth camera's points. Tries eps = +-1 and keeps the one with
+// the smaller total error. `aligned` (optional) receives the estimate after alignment.
+PlanarErrors EvaluatePlanarSolution(const PlanarMotionSolution& estimate, const PlanarMotionSolution& truth,
+                                    PlanarMotionSolution* aligned = nullptr);
+
+// Sliding windows (real-time path, no exceptions): estimates the gauge that maps `next` onto `previous` from
+// the static cameras they share (by id) and the points they share (same camera id and point id), and applies it
+// to `next` (motion, cameras, points), so consecutive windows live in one continuous rig frame. Needs >= 1 shared
+// camera with invertible planar rows and >= 2 shared points with distinct planar positions. Returns false (and
+// leaves `next` unchanged) otherwise; `message` says why. `gauge` (optional) receives the transform.
+bool AlignToPrevious(const PlanarMotionSolution& previous, PlanarMotionSolution* next, std::string* message,
+                     PlanarGauge* gauge = nullptr);
+
+}  // namespace rigrecon::planar

@@ -1,0 +1,746 @@
+#include "refplane/refplane_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include <Eigen/Dense>
+
+#include "common/check.h"
+#include "refplane/geometry.h"
+#include "refplane/null_space.h"
+
+namespace rigrecon::refplane {
+
+const char* StatusName(Status status) {
+  switch (status) {
+    case Status::kOk: return "OK";
+    case Status::kTooFewViews: return "TOO_FEW_VIEWS";
+    case Status::kTooFewPoints: return "TOO_FEW_POINTS";
+    case Status::kMissingReference: return "MISSING_REFERENCE";
+    case Status::kDegenerateReference: return "DEGENERATE_REFERENCE";
+    case Status::kInsufficientVisibility: return "INSUFFICIENT_VISIBILITY";
+    case Status::kCriticalConfiguration: return "CRITICAL_CONFIGURATION";
+    case Status::kIllConditioned: return "ILL_CONDITIONED";
+    case Status::kNumericalFailure: return "NUMERICAL_FAILURE";
+  }
+  return "UNKNOWN";
+}
+
+const char* SolverPathName(SolverPath path) {
+  switch (path) {
+    case SolverPath::kAuto: return "auto";
+    case SolverPath::kDense: return "dense";
+    case SolverPath::kSparse: return "sparse";
+  }
+  return "unknown";
+}
+
+const char* FrameKindName(FrameKind kind) { return kind == FrameKind::kMetric ? "metric" : "projective"; }
+
+void RefPlaneOptions::Check() const {
+  auto fail = [](const std::string& m) { throw InputError("RefPlaneOptions: " + m); };
+  if (dense_max_unknowns < 0) fail("dense_max_unknowns must be >= 0");
+  if (!(metric_reference_side > 0)) fail("metric_reference_side must be > 0");
+  if (reweight_max_iterations < 0) fail("reweight_max_iterations must be >= 0");
+  if (!(reweight_tolerance >= 0)) fail("reweight_tolerance must be >= 0");
+  if (!(near_plane_threshold >= 0 && near_plane_threshold <= 1)) fail("near_plane_threshold must be in [0, 1]");
+  if (near_plane_count < 0) fail("near_plane_count must be >= 0");
+  if (!(near_plane_candidate_dis >= 0 && near_plane_candidate_dis <= 1)) fail("near_plane_candidate_dis must be in [0, 1]");
+  if (near_plane_max_excluded < 0) fail("near_plane_max_excluded must be >= 0");
+  if (parallax_max_views < 2) fail("parallax_max_views must be >= 2");
+  if (!(rank_tolerance > 0 && rank_tolerance < 1)) fail("rank_tolerance must be in (0, 1)");
+  if (!(min_singular_value_ratio >= 0)) fail("min_singular_value_ratio must be >= 0");
+  if (!(reference_collinearity_tolerance >= 0)) fail("reference_collinearity_tolerance must be >= 0");
+  if (sparse_max_iterations < 1) fail("sparse_max_iterations must be >= 1");
+  if (!(sparse_tolerance > 0)) fail("sparse_tolerance must be > 0");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+struct Obs {
+  int point = 0;            // index into Problem::point_ids
+  Eigen::Vector2d px;       // pixel
+  Eigen::Vector3d ray;      // unit p' = H^-1 x (B.1)
+};
+
+struct PreparedView {
+  int input = 0;
+  Eigen::Matrix3d H, Hinv;
+  std::vector<Obs> obs;
+};
+
+// The data after validation and pruning: views with their homographies and the non-reference observations.
+struct Problem {
+  std::vector<PreparedView> views;
+  std::vector<std::string> point_ids;
+  std::vector<std::vector<std::pair<int, int>>> point_obs;  // per point: (view index, obs index)
+};
+
+struct Estimate {
+  bool ok = false;
+  std::string message;
+  std::vector<Eigen::Vector4d> X;   // homogeneous per point (W = 1 finite; W = 0 on the plane)
+  std::vector<Eigen::Vector3d> Q;   // per view
+  std::vector<bool> used;           // point was in S
+  internal::NullSpaceSolution ns;
+  double rms = 0;
+  double rms_unit_rays = 0;
+  int reweights = 0;
+  SolverPath path = SolverPath::kAuto;
+};
+
+Eigen::Vector3d Project(const Eigen::Matrix3d& h, const Eigen::Vector4d& x, const Eigen::Vector3d& q) {
+  return h * (x.head<3>() - x[3] * q);
+}
+
+double EstimateRms(const Problem& pb, const Estimate& e, std::vector<double>* per_view = nullptr) {
+  double sum = 0;
+  int cnt = 0;
+  if (per_view != nullptr) per_view->assign(pb.views.size(), 0.0);
+  for (size_t j = 0; j < pb.views.size(); ++j) {
+    double vs = 0;
+    for (const Obs& o : pb.views[j].obs) {
+      const Eigen::Vector3d y = Project(pb.views[j].H, e.X[o.point], e.Q[j]);
+      const double d2 = (Dehomogenize(y) - o.px).squaredNorm();
+      vs += std::isfinite(d2) ? d2 : 1e300;
+    }
+    sum += vs;
+    cnt += static_cast<int>(pb.views[j].obs.size());
+    if (per_view != nullptr && !pb.views[j].obs.empty()) (*per_view)[j] = std::sqrt(vs / pb.views[j].obs.size());
+  }
+  return cnt > 0 ? std::sqrt(sum / cnt) : 0.0;
+}
+
+// Parallax of every point (B.5): mean over ordered view pairs of |x_k - dehom(H_k H_j^-1 x_j)| (px).
+std::vector<double> Parallax(const Problem& pb, int max_views) {
+  std::vector<double> par(pb.point_ids.size(), 0.0);
+  for (size_t i = 0; i < pb.point_ids.size(); ++i) {
+    const auto& po = pb.point_obs[i];
+    const int nv = std::min<int>(po.size(), max_views);
+    double s = 0;
+    int c = 0;
+    for (int a = 0; a < nv; ++a) {
+      for (int b = 0; b < nv; ++b) {
+        if (a == b) continue;
+        const PreparedView& va = pb.views[po[a].first];
+        const PreparedView& vb = pb.views[po[b].first];
+        const Eigen::Vector3d y = vb.H * va.obs[po[a].second].ray;
+        const double d = (Dehomogenize(y) - vb.obs[po[b].second].px).norm();
+        if (std::isfinite(d)) {
+          s += d;
+          ++c;
+        }
+      }
+    }
+    par[i] = c > 0 ? s / c : 0.0;
+  }
+  return par;
+}
+
+class Core {
+ public:
+  Core(const RefPlaneOptions& o, internal::SparseNullSpaceSolver* sparse, const Problem& pb)
+      : opt_(o), sparse_(sparse), pb_(pb) {}
+
+  SolverPath PathFor(int n_unknowns) const {
+    if (opt_.path != SolverPath::kAuto) return opt_.path;
+    return n_unknowns <= opt_.dense_max_unknowns ? SolverPath::kDense : SolverPath::kSparse;
+  }
+
+  internal::NullSpaceSolution NullSpace(const internal::NullSpaceProblem& p, SolverPath path) const {
+    if (path == SolverPath::kDense) return internal::DenseNullSpace(p);
+    return sparse_->Solve(p, opt_.sparse_max_iterations, opt_.sparse_tolerance);
+  }
+
+  // Generic rank test (Sec 5): random points and centres, same visibility; returns (rank, dofs).
+  std::pair<int, int> VisibilityRank() const {
+    std::mt19937_64 rng(opt_.visibility_seed);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const int n = static_cast<int>(pb_.point_ids.size()), m = static_cast<int>(pb_.views.size());
+    std::vector<Eigen::Vector3d> p(n), q(m);
+    for (auto& v : p) v = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    for (auto& v : q) v = Eigen::Vector3d(u(rng), u(rng), u(rng) + 3.0);
+    internal::NullSpaceProblem np;
+    np.num_points = n;
+    np.num_views = m;
+    for (int j = 0; j < m; ++j) {
+      for (const Obs& o : pb_.views[j].obs) {
+        np.blocks.push_back({o.point, j, RayComplementRows((p[o.point] - q[j]).normalized())});
+      }
+    }
+    const int nu = np.num_unknowns();
+    const internal::NullSpaceSolution ns = NullSpace(np, PathFor(nu));
+    int zeros = 0;
+    for (double s : ns.smallest_singular_values) zeros += s <= opt_.rank_tolerance * ns.largest_singular_value ? 1 : 0;
+    // Sparse: 3 trivial + 3 computed; all computed zero means "at least".
+    return {nu - std::max(zeros, 3), nu - 4};
+  }
+
+  // One estimate with the given excluded points. reweight: run the kReprojection iterations.
+  Estimate Solve(const std::vector<bool>& excluded, const std::vector<double>& dis, bool reweight) const {
+    Estimate e;
+    const int n_all = static_cast<int>(pb_.point_ids.size());
+    const int m = static_cast<int>(pb_.views.size());
+    e.used.assign(n_all, false);
+    std::vector<int> compact(n_all, -1);
+    int n = 0;
+    for (int i = 0; i < n_all; ++i) {
+      if (!excluded[i]) {
+        compact[i] = n++;
+        e.used[i] = true;
+      }
+    }
+    // B of Eq 26 (B.6): mean of the per-view Hartley similarities of the dehomogenised p', each / |.|_F.
+    Eigen::Matrix3d b = Eigen::Matrix3d::Identity();
+    if (opt_.use_basis_normalization) {
+      Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+      int views_used = 0;
+      for (const PreparedView& v : pb_.views) {
+        std::vector<Eigen::Vector2d> pts;
+        for (const Obs& o : v.obs)
+          if (compact[o.point] >= 0 && std::abs(o.ray[2]) > 1e-12) pts.push_back(Dehomogenize(o.ray));
+        if (pts.size() < 2) continue;
+        const Eigen::Matrix3d bj = HartleyNormalization(pts);
+        sum += bj / bj.norm();
+        ++views_used;
+      }
+      if (views_used > 0 && std::abs(sum.determinant()) > 1e-300) b = sum / views_used;
+    }
+    const Eigen::Matrix3d binv = b.inverse();
+
+    internal::NullSpaceProblem np;
+    np.num_points = n;
+    np.num_views = m;
+    for (int j = 0; j < m; ++j) {
+      for (const Obs& o : pb_.views[j].obs) {
+        if (compact[o.point] < 0) continue;
+        const double s = opt_.use_parallax_scales ? dis[o.point] : 1.0;
+        np.blocks.push_back({compact[o.point], j, s * RayComplementRows((b * o.ray).normalized())});
+      }
+    }
+    e.path = PathFor(np.num_unknowns());
+    e.ns = NullSpace(np, e.path);
+    if (!e.ns.ok) {
+      e.message = e.ns.message;
+      return e;
+    }
+    Extract(compact, binv, &e);
+    e.rms_unit_rays = e.rms;
+    if (!reweight || opt_.weighting != Weighting::kReprojection) {
+      e.ok = true;
+      return e;
+    }
+    // Re-weighting (header): rows (1/y3) [1 0 -u; 0 1 -v] H_j, y = H_j (P_i - Q_j) of the previous estimate.
+    double prev = e.rms;
+    for (int it = 0; it < opt_.reweight_max_iterations; ++it) {
+      std::vector<double> depth;
+      for (int j = 0; j < m; ++j)
+        for (const Obs& o : pb_.views[j].obs)
+          if (compact[o.point] >= 0) depth.push_back(std::abs(Project(pb_.views[j].H, e.X[o.point], e.Q[j])[2]));
+      std::vector<double> sorted = depth;
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      const double floor = 1e-6 * sorted[sorted.size() / 2];
+      internal::NullSpaceProblem rp;
+      rp.num_points = n;
+      rp.num_views = m;
+      size_t k = 0;
+      for (int j = 0; j < m; ++j) {
+        for (const Obs& o : pb_.views[j].obs) {
+          if (compact[o.point] < 0) continue;
+          const double w = 1.0 / std::max(depth[k++], floor);
+          Eigen::Matrix<double, 2, 3> jac;
+          jac << 1, 0, -o.px.x(), 0, 1, -o.px.y();
+          rp.blocks.push_back({compact[o.point], j, w * jac * pb_.views[j].H});
+        }
+      }
+      Estimate trial = e;
+      trial.ns = NullSpace(rp, e.path);
+      if (!trial.ns.ok) break;
+      Extract(compact, Eigen::Matrix3d::Identity(), &trial);
+      trial.reweights = it + 1;
+      if (!(trial.rms <= prev * (1 + 1e-12))) break;  // keep the best; stop if it got worse
+      const double change = (prev - trial.rms) / std::max(prev, 1e-300);
+      e = std::move(trial);
+      prev = e.rms;
+      if (change < opt_.reweight_tolerance) break;
+    }
+    e.ok = true;
+    return e;
+  }
+
+ private:
+  // Points and centres from the null vector (undoing B), sign, excluded points, RMS.
+  void Extract(const std::vector<int>& compact, const Eigen::Matrix3d& binv, Estimate* e) const {
+    const int n_all = static_cast<int>(pb_.point_ids.size());
+    const int m = static_cast<int>(pb_.views.size());
+    const int n = e->ns.z.size() / 3 - m;
+    e->X.assign(n_all, Eigen::Vector4d::Zero());
+    e->Q.assign(m, Eigen::Vector3d::Zero());
+    for (int j = 0; j < m; ++j) e->Q[j] = binv * e->ns.z.segment<3>(3 * n + 3 * j);
+    for (int i = 0; i < n_all; ++i)
+      if (compact[i] >= 0) e->X[i] << binv * e->ns.z.segment<3>(3 * compact[i]), 1.0;
+    // Sign of the null vector: rays pointing at their points, sum p' . (P - Q) > 0 (B.7).
+    double s = 0;
+    for (int j = 0; j < m; ++j)
+      for (const Obs& o : pb_.views[j].obs)
+        if (compact[o.point] >= 0) s += o.ray.dot(e->X[o.point].head<3>() - e->Q[j]);
+    if (s < 0) {
+      for (auto& q : e->Q) q = -q;
+      for (int i = 0; i < n_all; ++i)
+        if (compact[i] >= 0) e->X[i].head<3>() = -e->X[i].head<3>();
+    }
+    // Excluded points (B.5): Eq 17 or triangulation with the recovered centres.
+    for (int i = 0; i < n_all; ++i) {
+      if (compact[i] >= 0) continue;
+      const auto& po = pb_.point_obs[i];
+      if (opt_.off_plane == OffPlaneReconstruction::kEq17) {
+        Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+        for (const auto& [j, k] : po) c += pb_.views[j].obs[k].ray * pb_.views[j].obs[k].ray.transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c);
+        Eigen::Vector3d d = eig.eigenvectors().col(2);
+        double sg = 0;
+        for (const auto& [j, k] : po) sg += d.dot(pb_.views[j].obs[k].ray);
+        if (sg < 0) d = -d;
+        e->X[i] << d, 0.0;
+      } else {
+        Eigen::MatrixXd a(2 * po.size(), 4);
+        for (size_t r = 0; r < po.size(); ++r) {
+          const auto& [j, k] = po[r];
+          const Eigen::Matrix<double, 2, 3> rows = RayComplementRows(pb_.views[j].obs[k].ray);
+          a.block<2, 3>(2 * r, 0) = rows;
+          a.block<2, 1>(2 * r, 3) = -rows * e->Q[j];
+        }
+        Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
+        Eigen::Vector4d x = svd.matrixV().col(3);
+        if (std::abs(x[3]) > 1e-9 * x.head<3>().norm() * std::max(1.0, 1.0)) {
+          x /= x[3];
+        } else {
+          x[3] = 0;
+          double sg = 0;
+          for (const auto& [j, k] : po) sg += x.head<3>().dot(pb_.views[j].obs[k].ray);
+          if (sg < 0) x = -x;
+        }
+        e->X[i] = x;
+      }
+    }
+    e->rms = EstimateRms(pb_, *e);
+  }
+
+  const RefPlaneOptions& opt_;
+  internal::SparseNullSpaceSolver* sparse_;
+  const Problem& pb_;
+};
+
+// Theorem 1/3 cases (B.10) recognised in the data; empty when none is recognised.
+std::string DescribeCritical(const Problem& pb, const std::vector<View>& views, const std::vector<double>& par) {
+  std::ostringstream out;
+  constexpr double kTol = 1e-7;
+  // (c) all points of a view on one line through its centre: its rays are parallel.
+  for (const PreparedView& v : pb.views) {
+    Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+    for (const Obs& o : v.obs) c += o.ray * o.ray.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c);
+    if (eig.eigenvalues()[1] <= kTol * eig.eigenvalues()[2]) {
+      out << "all points of view " << v.input << " (" << views[v.input].camera << ") lie on one line through its "
+          << "centre (Thm 3 c); ";
+    }
+  }
+  // (b) all centres on one line through a point: its rays are parallel in every view.
+  for (size_t i = 0; i < pb.point_ids.size(); ++i) {
+    Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+    for (const auto& [j, k] : pb.point_obs[i]) c += pb.views[j].obs[k].ray * pb.views[j].obs[k].ray.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c);
+    if (eig.eigenvalues()[1] <= kTol * eig.eigenvalues()[2]) {
+      out << "all centres seeing point " << pb.point_ids[i] << " lie on one line through it (Thm 3 b); ";
+    }
+  }
+  // (a) points and centres in one plane: all rays P_i - Q_j span only 2 dimensions.
+  {
+    Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+    for (const PreparedView& v : pb.views)
+      for (const Obs& o : v.obs) c += o.ray * o.ray.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c);
+    if (eig.eigenvalues()[0] <= kTol * kTol * eig.eigenvalues()[2]) {
+      out << "all points and camera centres lie in one plane (Thm 1 / Thm 3 a); ";
+    }
+  }
+  // Points on the reference plane add a null vector each (Eq 18).
+  const double maxpar = par.empty() ? 0.0 : *std::max_element(par.begin(), par.end());
+  for (size_t i = 0; i < par.size(); ++i) {
+    if (par[i] <= 1e-9 * std::max(maxpar, 1e-300))
+      out << "point " << pb.point_ids[i] << " has no parallax (on the reference plane, Eq 18); ";
+  }
+  std::string s = out.str();
+  if (s.size() >= 2) s.resize(s.size() - 2);
+  return s;
+}
+
+}  // namespace
+
+RefPlaneSolver::RefPlaneSolver(RefPlaneOptions options)
+    : options_(std::move(options)), sparse_(std::make_unique<internal::SparseNullSpaceSolver>()) {
+  options_.Check();
+}
+RefPlaneSolver::~RefPlaneSolver() = default;
+RefPlaneSolver::RefPlaneSolver(RefPlaneSolver&&) noexcept = default;
+RefPlaneSolver& RefPlaneSolver::operator=(RefPlaneSolver&&) noexcept = default;
+
+RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::array<std::string, 4>& reference) {
+  const auto t_start = Clock::now();
+  const RefPlaneOptions& opt = options_;
+  RefPlaneResult res;
+  res.reference = reference;
+  res.frame_kind = opt.metric ? FrameKind::kMetric : FrameKind::kProjective;
+  auto finish = [&](Status st, std::string msg) -> RefPlaneResult {
+    res.status = st;
+    res.message = std::move(msg);
+    res.timings.total_ms = MsSince(t_start);
+    return std::move(res);
+  };
+  const std::set<std::string> ref_set(reference.begin(), reference.end());
+  if (!opt.metric && ref_set.size() != 4) return finish(Status::kMissingReference, "the four reference ids must differ");
+
+  // 1. Per view H_j (B.1) or K_j R_j (B.7) and the unit rays p' (B.2).
+  auto t0 = Clock::now();
+  Problem pb;
+  std::map<std::string, int> point_index;
+  std::vector<std::vector<std::pair<std::string, Eigen::Vector2d>>> raw;  // per prepared view
+  for (size_t vi = 0; vi < views.size(); ++vi) {
+    const View& v = views[vi];
+    PreparedView pv;
+    pv.input = static_cast<int>(vi);
+    bool finite = true;
+    for (const auto& [id, x] : v.points) finite = finite && x.allFinite();
+    if (!finite) {
+      res.dropped_views.push_back(pv.input);
+      continue;
+    }
+    if (opt.metric) {
+      if (!v.K || !v.R_camera_world) {
+        if (opt.missing_reference == MissingReferencePolicy::kFail)
+          return finish(Status::kMissingReference, "metric mode: view " + std::to_string(vi) + " has no K or R");
+        res.dropped_views.push_back(pv.input);
+        continue;
+      }
+      pv.H = *v.K * *v.R_camera_world;
+      if (!(std::abs(pv.H.determinant()) > 0) || !pv.H.allFinite())
+        return finish(Status::kDegenerateReference, "metric mode: view " + std::to_string(vi) + " has a singular K R");
+    } else {
+      std::array<Eigen::Vector2d, 4> x;
+      bool all = true;
+      for (int k = 0; k < 4; ++k) {
+        auto it = v.points.find(reference[k]);
+        if (it == v.points.end()) {
+          all = false;
+          break;
+        }
+        x[k] = it->second;
+      }
+      if (!all) {
+        if (opt.missing_reference == MissingReferencePolicy::kFail)
+          return finish(Status::kMissingReference, "view " + std::to_string(vi) + " (" + v.camera +
+                                                       ") does not see all four reference points");
+        res.dropped_views.push_back(pv.input);
+        continue;
+      }
+      const auto h = BasisHomography(x, opt.reference_collinearity_tolerance);
+      if (!h) {
+        return finish(Status::kDegenerateReference, "view " + std::to_string(vi) + " (" + v.camera +
+                                                        "): three reference points are collinear");
+      }
+      pv.H = *h;
+    }
+    pv.Hinv = pv.H.inverse();
+    std::vector<std::pair<std::string, Eigen::Vector2d>> pts;
+    for (const auto& [id, x] : v.points) {
+      if (!opt.metric && ref_set.count(id)) continue;
+      pts.emplace_back(id, x);
+    }
+    pb.views.push_back(std::move(pv));
+    raw.push_back(std::move(pts));
+  }
+  res.timings.homographies_ms = MsSince(t0);
+
+  // 2. Pruning (points in >= 2 views, views with >= 2 points).
+  std::vector<bool> view_alive(pb.views.size(), true);
+  std::map<std::string, int> views_per_point;
+  std::set<std::string> dead_points;
+  for (bool changed = true; changed;) {
+    changed = false;
+    views_per_point.clear();
+    for (size_t j = 0; j < raw.size(); ++j)
+      if (view_alive[j])
+        for (const auto& [id, x] : raw[j])
+          if (!dead_points.count(id)) ++views_per_point[id];
+    if (!opt.prune_underconstrained) break;
+    for (const auto& [id, c] : views_per_point) {
+      if (c < 2) {
+        dead_points.insert(id);
+        changed = true;
+      }
+    }
+    for (size_t j = 0; j < raw.size(); ++j) {
+      if (!view_alive[j]) continue;
+      int c = 0;
+      for (const auto& [id, x] : raw[j]) c += dead_points.count(id) ? 0 : 1;
+      if (c < 2) {
+        view_alive[j] = false;
+        changed = true;
+      }
+    }
+  }
+  {
+    Problem kept;
+    for (size_t j = 0; j < pb.views.size(); ++j) {
+      if (!view_alive[j]) {
+        res.dropped_views.push_back(pb.views[j].input);
+        continue;
+      }
+      PreparedView pv = pb.views[j];
+      for (const auto& [id, x] : raw[j]) {
+        if (dead_points.count(id)) continue;
+        auto [it, inserted] = point_index.emplace(id, static_cast<int>(kept.point_ids.size()));
+        if (inserted) {
+          kept.point_ids.push_back(id);
+          kept.point_obs.emplace_back();
+        }
+        Obs o;
+        o.point = it->second;
+        o.px = x;
+        o.ray = (pv.Hinv * x.homogeneous()).normalized();
+        kept.point_obs[o.point].emplace_back(static_cast<int>(kept.views.size()), static_cast<int>(pv.obs.size()));
+        pv.obs.push_back(o);
+      }
+      kept.views.push_back(std::move(pv));
+    }
+    pb = std::move(kept);
+  }
+  for (const auto& [id, c] : views_per_point)
+    if (dead_points.count(id) || !point_index.count(id)) res.dropped_points.push_back(id);
+  std::sort(res.dropped_views.begin(), res.dropped_views.end());
+  res.num_views = static_cast<int>(pb.views.size());
+  res.num_points = static_cast<int>(pb.point_ids.size());
+  res.num_observations = 0;
+  for (const auto& v : pb.views) res.num_observations += static_cast<int>(v.obs.size());
+  if (res.num_views < 2) return finish(Status::kTooFewViews, std::to_string(res.num_views) + " usable view(s), need 2");
+  if (res.num_points < 2)
+    return finish(Status::kTooFewPoints, std::to_string(res.num_points) + " usable point(s), need 2 (Thm 2)");
+
+  Core core(opt, sparse_.get(), pb);
+  // 3. Visibility sufficiency (Sec 5).
+  res.visibility_dofs = 3 * (res.num_points + res.num_views) - 4;
+  if (opt.check_visibility) {
+    t0 = Clock::now();
+    const auto [rank, dofs] = core.VisibilityRank();
+    res.visibility_rank = rank;
+    res.timings.visibility_check_ms = MsSince(t0);
+    if (rank < dofs) {
+      return finish(Status::kInsufficientVisibility,
+                    "rank of S for generic points with this visibility is " + std::to_string(rank) + " < " +
+                        std::to_string(dofs) + " = 3(n+m)-4: the visibility pattern does not determine the scene");
+    }
+  }
+
+  // 4. Parallax ranking and exclusion of near-plane points (B.5).
+  t0 = Clock::now();
+  const int n = res.num_points;
+  const std::vector<double> par = Parallax(pb, opt.parallax_max_views);
+  const double maxpar = *std::max_element(par.begin(), par.end());
+  std::vector<double> dis(n);
+  for (int i = 0; i < n; ++i) {
+    dis[i] = maxpar > 0 ? par[i] / maxpar : 0.0;
+    res.parallax_px[pb.point_ids[i]] = par[i];
+  }
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return par[a] < par[b]; });
+  auto exclusion_ok = [&](const std::vector<bool>& ex) {
+    for (const PreparedView& v : pb.views) {
+      int c = 0;
+      for (const Obs& o : v.obs) c += ex[o.point] ? 0 : 1;
+      if (c < 2) return false;
+    }
+    int kept = 0;
+    for (bool b : ex) kept += b ? 0 : 1;
+    return kept >= 2;
+  };
+  std::vector<bool> excluded(n, false);
+  if (opt.near_plane == NearPlaneMode::kThreshold || opt.near_plane == NearPlaneMode::kFixedCount) {
+    std::vector<bool> ex(n, false);
+    for (int k = 0; k < n; ++k) {
+      const int i = order[k];
+      const bool take = opt.near_plane == NearPlaneMode::kThreshold ? dis[i] < opt.near_plane_threshold
+                                                                    : k < opt.near_plane_count;
+      if (!take) continue;
+      ex[i] = true;
+      if (!exclusion_ok(ex)) ex[i] = false;
+    }
+    excluded = ex;
+  } else if (opt.near_plane == NearPlaneMode::kIterative) {
+    int kmax = 0;
+    while (kmax < n / 2 && kmax < opt.near_plane_max_excluded && dis[order[kmax]] < opt.near_plane_candidate_dis)
+      ++kmax;
+    if (kmax > 0) {
+      double best = std::numeric_limits<double>::infinity();
+      int since_best = 0;
+      std::vector<bool> ex(n, false);
+      for (int k = 0; k <= kmax; ++k) {
+        if (k > 0) ex[order[k - 1]] = true;
+        if (!exclusion_ok(ex)) continue;
+        const Estimate e = core.Solve(ex, dis, /*reweight=*/false);
+        if (e.ok && e.rms < best) {
+          best = e.rms;
+          excluded = ex;
+          since_best = 0;
+        } else if (++since_best >= 3) {
+          break;
+        }
+      }
+    }
+  }
+  res.timings.near_plane_ms = MsSince(t0);
+
+  // 5. Final estimate.
+  t0 = Clock::now();
+  Estimate e = core.Solve(excluded, dis, /*reweight=*/true);
+  res.timings.null_space_ms = MsSince(t0);
+  if (!e.ok) return finish(Status::kNumericalFailure, "null space: " + e.message);
+  res.path_used = e.path;
+  res.reweight_iterations = e.reweights;
+  res.sparse_iterations = e.ns.iterations;
+  res.smallest_singular_values = e.ns.smallest_singular_values;
+  res.largest_singular_value = e.ns.largest_singular_value;
+  const auto& sv = e.ns.smallest_singular_values;
+  res.singular_value_ratio = sv.size() >= 5 ? sv[4] / std::max(sv[3], 1e-300) : 0.0;
+  res.null_space_dimension = 0;
+  for (double s : sv) res.null_space_dimension += s <= opt.rank_tolerance * e.ns.largest_singular_value ? 1 : 0;
+  res.null_space_dimension = std::max(res.null_space_dimension, 3);
+
+  // 6. Metric gauge.
+  if (opt.metric) {
+    std::vector<int> refs;
+    for (const auto& id : reference) {
+      auto it = point_index.find(id);
+      if (it != point_index.end() && e.used[it->second]) refs.push_back(it->second);
+    }
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    double scale = 1;
+    if (refs.size() == 4) {
+      for (int i : refs) c += e.X[i].head<3>() / 4.0;
+      double side = 0;
+      for (int k = 0; k < 4; ++k) side += (e.X[refs[k]].head<3>() - e.X[refs[(k + 1) % 4]].head<3>()).norm() / 4.0;
+      scale = side > 0 ? opt.metric_reference_side / side : 1.0;
+    } else {
+      int cnt = 0;
+      for (int i = 0; i < n; ++i)
+        if (e.used[i]) {
+          c += e.X[i].head<3>();
+          ++cnt;
+        }
+      c /= std::max(cnt, 1);
+      double r2 = 0;
+      for (int i = 0; i < n; ++i)
+        if (e.used[i]) r2 += (e.X[i].head<3>() - c).squaredNorm();
+      scale = r2 > 0 ? 1.0 / std::sqrt(r2 / std::max(cnt, 1)) : 1.0;
+    }
+    for (int i = 0; i < n; ++i)
+      if (e.X[i][3] != 0) e.X[i].head<3>() = scale * (e.X[i].head<3>() / e.X[i][3] - c), e.X[i][3] = 1;
+    for (auto& q : e.Q) q = scale * (q - c);
+  }
+
+  // 7. Output.
+  std::vector<double> per_view;
+  res.rms_px = EstimateRms(pb, e, &per_view);
+  res.rms_px_unit_rays = e.rms_unit_rays;
+  for (int i = 0; i < n; ++i) {
+    const std::string& id = pb.point_ids[i];
+    if (excluded[i]) res.excluded_points.push_back(id);
+    if (e.X[i][3] != 0) {
+      res.points[id] = e.X[i].head<3>() / e.X[i][3];
+    } else {
+      res.plane_points[id] = e.X[i].head<3>();
+    }
+  }
+  if (!opt.metric) {
+    res.plane_points[reference[0]] = Eigen::Vector3d::UnitX();
+    res.plane_points[reference[1]] = Eigen::Vector3d::UnitY();
+    res.plane_points[reference[2]] = Eigen::Vector3d::UnitZ();
+    res.plane_points[reference[3]] = Eigen::Vector3d::Ones();
+  }
+  for (size_t j = 0; j < pb.views.size(); ++j) {
+    ViewResult vr;
+    vr.input_index = pb.views[j].input;
+    vr.camera = views[vr.input_index].camera;
+    vr.utime = views[vr.input_index].utime;
+    vr.center = e.Q[j];
+    vr.H = pb.views[j].H;
+    vr.P << vr.H, -vr.H * e.Q[j];
+    vr.num_points = static_cast<int>(pb.views[j].obs.size());
+    vr.rms_px = per_view[j];
+    res.views.push_back(std::move(vr));
+  }
+
+  // 8. Status (B.10 / Sec 5).
+  std::ostringstream msg;
+  if (!e.ns.message.empty()) msg << e.ns.message << "; ";
+  Status st = Status::kOk;
+  if (res.null_space_dimension > 4) {
+    st = Status::kCriticalConfiguration;
+    const std::string why = DescribeCritical(pb, views, par);
+    msg << "null space of S has dimension " << res.null_space_dimension << " > 4 although the visibility suffices"
+        << (why.empty() ? std::string(" (configuration not recognised)") : ": " + why);
+  } else if (opt.min_singular_value_ratio > 0 && res.singular_value_ratio < opt.min_singular_value_ratio) {
+    st = Status::kIllConditioned;
+    const std::string why = DescribeCritical(pb, views, par);
+    msg << "singular value ratio " << res.singular_value_ratio << " < " << opt.min_singular_value_ratio
+        << ": the solution is not separated from the next null direction (near-critical configuration"
+        << (why.empty() ? std::string(")") : ": " + why + ")");
+  } else if (!std::isfinite(res.rms_px)) {
+    st = Status::kNumericalFailure;
+    msg << "non-finite reprojection error";
+  }
+  std::string m = msg.str();
+  if (m.size() >= 2 && m.compare(m.size() - 2, 2, "; ") == 0) m.resize(m.size() - 2);
+  return finish(st, m);
+}
+
+RefPlaneResult SolveRefPlane(const std::vector<View>& views, const std::array<std::string, 4>& reference,
+                             const RefPlaneOptions& options) {
+  RefPlaneSolver solver(options);
+  return solver.Solve(views, reference);
+}
+
+double ReprojectionRms(const RefPlaneResult& result, const std::vector<View>& views) {
+  const std::set<std::string> refs(result.reference.begin(), result.reference.end());
+  double sum = 0;
+  int cnt = 0;
+  for (const ViewResult& v : result.views) {
+    if (v.input_index < 0 || v.input_index >= static_cast<int>(views.size())) continue;
+    for (const auto& [id, x] : views[v.input_index].points) {
+      if (result.frame_kind == FrameKind::kProjective && refs.count(id)) continue;
+      Eigen::Vector4d xh;
+      if (auto it = result.points.find(id); it != result.points.end()) {
+        xh << it->second, 1.0;
+      } else if (auto jt = result.plane_points.find(id); jt != result.plane_points.end()) {
+        xh << jt->second, 0.0;
+      } else {
+        continue;
+      }
+      sum += (Dehomogenize(v.P * xh) - x).squaredNorm();
+      ++cnt;
+    }
+  }
+  return cnt > 0 ? std::sqrt(sum / cnt) : 0.0;
+}
+
+}  // namespace rigrecon::refplane

@@ -1,0 +1,245 @@
+// Reference-plane reconstruction: Rother & Carlsson, "Linear Multi View Reconstruction and Camera Recovery
+// Using a Reference Plane", IJCV 49(2/3), 2002. Details the paper leaves open: /work/shared/MATH.md §B.
+//
+// Problem. m views (images), n 3-D points; four coplanar reference points visible in every view. Per view j
+// the basis homography H_j (3x3, pixels <- canonical basis, Eq 23, MATH B.1) maps the four reference image
+// points to e1, e2, e3, (1,1,1). In that projective frame the reference plane is the plane at infinity, every
+// camera is P_j = H_j [I | -Q_j] (Eq 14/15) and a normalised image point satisfies
+//     p'_ij = H_j^-1 x_ij  ~  P_i - Q_j                                     (Eq 11, P_i, Q_j non-homogeneous)
+// so  p'_ij x (P_i - Q_j) = 0  is LINEAR in all points and all centres at once (Eq 12-13). Stacking these
+// for every observation gives S z = 0, z = (P_1..P_n, Q_1..Q_m) in R^{3(n+m)}, S sparse with 6 non-zeros per
+// row (MATH B.2). Missing data = omitted rows.
+//
+// Rows kept (B.2): for a unit ray d = p'/|p'| we use the two rows [a^T; b^T] where (a, b) is an orthonormal
+// basis of d^perp. Because [d]_x^T [d]_x = I - d d^T = a a^T + b b^T, this has exactly the same least-squares
+// cost and normal matrix S^T S as all three rows of Eq 13, with 2/3 of the rows and no arbitrary choice of
+// which cross-product row to drop (picking 2 of the 3 rows changes the cost with the orientation of d).
+//
+// Null space (B.3): S t = 0 for the three translations t_x, t_y, t_z for any data. The solution is the right
+// singular vector of the smallest singular value of S restricted to span(t_x,t_y,t_z)^perp (an explicit
+// gauge: sum of all points and centres = 0, |z| = 1). Gauge of the result: P -> mu P + t, Q -> mu Q + t.
+//
+// Weighting (departure from the paper, measured in bench/RESULTS.md): the unit-ray residual of an observation
+// is |P - Q| sin(angle) in p'-space, which weights observations by depth and by the local scale of H_j. With
+// Weighting::kReprojection we re-solve with the rows (1/y3) [1 0 -u; 0 1 -v] H_j, y = H_j (P_i - Q_j) from the
+// previous iterate: their residual is exactly the pixel reprojection error when y3 equals the current
+// projective depth, so the iteration minimises a sequence of linearised reprojection errors (the same idea
+// as iterative linear triangulation). The first solve always uses unit rays.
+//
+// Points on the reference plane (Sec 3.1, B.5) have W = 0 and add null vectors; they are ranked by parallax,
+// excluded and reconstructed separately (Eq 17, or triangulated with the recovered centres).
+//
+// Metric mode (Sec 3.3-3.4, B.7): with K_j and R_j (R_camera_world) known, H_j = K_j R_j is the infinite
+// homography, p' = R_j^T K_j^-1 x and the same null space gives a metric reconstruction up to scale and
+// translation; cameras K_j R_j [I | -C_j]. The reference points are then ordinary points.
+//
+// Nothing in Solve() throws: every degenerate input is a Status (STYLE.md). Options::Check() throws
+// rigrecon::InputError for bad options (call it at the boundary).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace rigrecon::refplane {
+
+// One image: camera id, exposure time and the image points it sees (point id -> pixel, x right, y down).
+struct View {
+  std::string camera;
+  int64_t utime = 0;  // µs
+  std::map<std::string, Eigen::Vector2d> points;
+  // Metric mode only: intrinsics (3x3 upper triangular, pixels) and R_camera_world (maps world directions to
+  // camera optical directions). Both required for every view when RefPlaneOptions::metric is true.
+  std::optional<Eigen::Matrix3d> K;
+  std::optional<Eigen::Matrix3d> R_camera_world;
+};
+
+enum class Status {
+  kOk = 0,
+  kTooFewViews,              // fewer than 2 usable views
+  kTooFewPoints,             // fewer than 2 usable (non-reference) points
+  kMissingReference,         // a view lacks a reference point (MissingReferencePolicy::kFail)
+  kDegenerateReference,      // three of the four reference image points collinear in a view
+  kInsufficientVisibility,   // rank of S for generic points with this visibility < 3(n+m) - 4 (Sec 5, Eq 27)
+  kCriticalConfiguration,    // data rank-deficient although visibility suffices (Thm 1, Thm 3, B.10)
+  kIllConditioned,           // singular value ratio below Options::min_singular_value_ratio
+  kNumericalFailure,         // a factorisation or iteration failed (should not happen)
+};
+const char* StatusName(Status status);
+
+enum class SolverPath { kAuto, kDense, kSparse };
+const char* SolverPathName(SolverPath path);
+
+enum class Weighting {
+  kUnitRays,      // the paper: unit p' (optionally with B and s_ij)
+  kReprojection,  // unit rays, then iteratively re-weighted rows whose residual is the pixel error (see above)
+};
+
+enum class NearPlaneMode {
+  kNone,        // every point in S
+  kIterative,   // B.5 / Sec 4.2 step 8: exclude the k lowest-parallax points, keep the k with the smallest RMS
+  kThreshold,   // exclude points with dis = par / max par below near_plane_threshold
+  kFixedCount,  // exclude the near_plane_count lowest-parallax points
+};
+
+enum class OffPlaneReconstruction {
+  kEq17,         // (x, y, w, 0): dominant direction of the unit rays p' (Eq 17)
+  kTriangulate,  // homogeneous triangulation p' x (X - W Q_j) = 0 with the recovered centres ("tri")
+};
+
+enum class MissingReferencePolicy { kDropView, kFail };
+
+struct RefPlaneOptions {
+  // Solver path. kAuto: dense SVD when 3(n+m) <= dense_max_unknowns, else the sparse CHOLMOD path.
+  SolverPath path = SolverPath::kAuto;
+  int dense_max_unknowns = 450;
+
+  // Metric mode: use View::K and View::R_camera_world instead of the reference points (B.7).
+  bool metric = false;
+  // Metric gauge: when the four reference points are among the points, their centroid is put at the origin and
+  // their mean side length (1-2, 2-3, 3-4, 4-1) scaled to this value (world units); otherwise the centroid of
+  // all points is the origin and their RMS radius 1.
+  double metric_reference_side = 1.0;
+
+  Weighting weighting = Weighting::kReprojection;
+  int reweight_max_iterations = 10;      // re-solves after the first (kReprojection)
+  double reweight_tolerance = 1e-9;      // stop when the relative change of the pixel RMS is below this
+
+  // Normalisation of the first (unit-ray) solve, B.6: B of Eq 26 and the scales s_ij = dis(P_i) (Eq 24).
+  // Off by default: MATH C.3 measured both as harmful or fragile (bench/RESULTS.md repeats that).
+  bool use_basis_normalization = false;
+  bool use_parallax_scales = false;
+
+  NearPlaneMode near_plane = NearPlaneMode::kIterative;
+  double near_plane_threshold = 0.05;    // kThreshold: dis below this is excluded (dis in [0, 1])
+  int near_plane_count = 0;              // kFixedCount
+  // kIterative: only points with dis below this are candidates, at most near_plane_max_excluded of them
+  // (the paper tries up to n/2, which costs n/2 solves); the search stops after 3 k's without improvement.
+  double near_plane_candidate_dis = 0.25;
+  int near_plane_max_excluded = 10;
+  OffPlaneReconstruction off_plane = OffPlaneReconstruction::kEq17;
+  // Parallax of a point = mean over ordered view pairs (B.5); at most this many views per point are used.
+  int parallax_max_views = 30;
+
+  MissingReferencePolicy missing_reference = MissingReferencePolicy::kDropView;
+  // Drop points seen in < 2 views and views seeing < 2 points (repeatedly) instead of failing: a point seen
+  // once adds 3 unknowns and 2 equations, a view with 1 point leaves its centre on a line.
+  bool prune_underconstrained = true;
+
+  // Visibility sufficiency (Sec 5): rank of S for random generic points and centres with the same visibility.
+  bool check_visibility = true;
+  uint64_t visibility_seed = 20020101;
+  // Relative singular value (sigma / sigma_max) below which a singular value counts as zero: rank decisions of
+  // the generic test and the null-space dimension of the data. Roundoff gives ~1e-15; generic data >> 1e-9.
+  double rank_tolerance = 1e-9;
+  // Status kIllConditioned below this ratio sigma(5th last) / sigma(4th last) (B.3). Noise-free ~1e13; the
+  // paper's near-critical TRA sequence gives < 3 at 1 px noise. 0 disables the test.
+  double min_singular_value_ratio = 1.5;
+  // Reference homography: three reference points count as collinear when the normalised determinant
+  // |det[p_a p_b p_c]| (Hartley-normalised unit vectors) is below this.
+  double reference_collinearity_tolerance = 1e-6;
+
+  // Sparse path (block inverse iteration on S^T S + shift I with CHOLMOD; see sparse_null_space.h).
+  int sparse_max_iterations = 300;
+  double sparse_tolerance = 1e-14;       // relative change of the Ritz vector / values
+
+  void Check() const;  // throws rigrecon::InputError
+};
+
+struct ViewResult {
+  int input_index = -1;       // index into the views passed to Solve()
+  std::string camera;
+  int64_t utime = 0;
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();            // Q_j in the result frame
+  Eigen::Matrix<double, 3, 4> P = Eigen::Matrix<double, 3, 4>::Zero();  // pixels <- homogeneous result frame
+  Eigen::Matrix3d H = Eigen::Matrix3d::Identity();            // basis homography H_j (K R in metric mode)
+  int num_points = 0;         // observations of this view used (reference points excluded in projective mode)
+  double rms_px = 0;
+};
+
+enum class FrameKind { kProjective, kMetric };
+const char* FrameKindName(FrameKind kind);
+
+struct RefPlaneTimings {
+  double total_ms = 0;
+  double homographies_ms = 0;
+  double visibility_check_ms = 0;
+  double near_plane_ms = 0;     // parallax ranking and the exclusion search (includes its solves)
+  double null_space_ms = 0;     // assembling S and the null-space solves of the final estimate
+};
+
+struct RefPlaneResult {
+  Status status = Status::kNumericalFailure;
+  std::string message;
+  const char* status_name() const { return StatusName(status); }
+  bool ok() const { return status == Status::kOk; }
+
+  FrameKind frame_kind = FrameKind::kProjective;
+  std::array<std::string, 4> reference;
+  // Off-plane points (W = 1 in the result frame).
+  std::map<std::string, Eigen::Vector3d> points;
+  // Points on the reference plane (W = 0): (x, y, w) = direction in the canonical basis. Holds the four
+  // reference points (e1, e2, e3, (1,1,1)) in projective mode and the excluded near-plane points (Eq 17).
+  std::map<std::string, Eigen::Vector3d> plane_points;
+  std::vector<ViewResult> views;
+
+  std::vector<std::string> excluded_points;  // near-plane points reconstructed separately (B.5)
+  std::vector<std::string> dropped_points;   // not reconstructed: seen in < 2 usable views
+  std::vector<int> dropped_views;            // input indices of views not used (missing reference, < 2 points)
+
+  // Diagnostics.
+  double singular_value_ratio = 0;           // sigma(5th last) / sigma(4th last) of the final S (B.3)
+  std::vector<double> smallest_singular_values;  // ascending, the 3 trivial zeros included (dense: up to 8)
+  double largest_singular_value = 0;         // sigma_max (estimate on the sparse path)
+  int null_space_dimension = 0;              // # singular values <= rank_tolerance * sigma_max (4 = generic)
+  int visibility_rank = -1;                  // rank of the generic S (-1: not checked)
+  int visibility_dofs = 0;                   // 3(n+m) - 4
+  SolverPath path_used = SolverPath::kAuto;
+  int reweight_iterations = 0;
+  int sparse_iterations = 0;
+  std::map<std::string, double> parallax_px; // B.5 parallax of every used point
+  double rms_px = 0;                         // RMS reprojection error over non-reference observations (B.4)
+  double rms_px_unit_rays = 0;               // RMS of the first (unit-ray) solve
+
+  int num_views = 0, num_points = 0, num_observations = 0;  // inputs used (observations: non-reference)
+  RefPlaneTimings timings;
+};
+
+namespace internal {
+class SparseNullSpaceSolver;
+}
+
+// Holds the sparse solver's cached symbolic analysis between calls (re-used while the sparsity pattern of S is
+// unchanged, e.g. successive windows with the same visibility). Not thread-safe; one per thread.
+class RefPlaneSolver {
+ public:
+  explicit RefPlaneSolver(RefPlaneOptions options = {});
+  ~RefPlaneSolver();
+  RefPlaneSolver(RefPlaneSolver&&) noexcept;
+  RefPlaneSolver& operator=(RefPlaneSolver&&) noexcept;
+
+  const RefPlaneOptions& options() const { return options_; }
+
+  // reference: the four reference point ids, in the order that defines the canonical basis (e1, e2, e3,
+  // (1,1,1)); ignored in metric mode except for the gauge. Never throws (options are checked in the constructor).
+  RefPlaneResult Solve(const std::vector<View>& views, const std::array<std::string, 4>& reference);
+
+ private:
+  RefPlaneOptions options_;
+  std::unique_ptr<internal::SparseNullSpaceSolver> sparse_;
+};
+
+// Convenience: one-shot solve (options.Check() throws InputError for bad options).
+RefPlaneResult SolveRefPlane(const std::vector<View>& views, const std::array<std::string, 4>& reference,
+                             const RefPlaneOptions& options = {});
+
+// RMS reprojection error (px) of `result` against the non-reference observations of `views` (B.4).
+double ReprojectionRms(const RefPlaneResult& result, const std::vector<View>& views);
+
+}  // namespace rigrecon::refplane

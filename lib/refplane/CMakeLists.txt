@@ -3,3 +3,4 @@ rigrecon_add_library(refplane
   DEPS rigrecon::common Eigen3::Eigen
   PRIVATE_DEPS SuiteSparse::CHOLMOD)
 rigrecon_add_test(refplane_test SOURCES refplane_test.cc DEPS rigrecon::refplane)
+rigrecon_add_test(refplane_diagnostics_test SOURCES refplane_diagnostics_test.cc DEPS rigrecon::refplane)

@@ -52,6 +52,7 @@ void RefPlaneOptions::Check() const {
   if (near_plane_count < 0) fail("near_plane_count must be >= 0");
   if (!(near_plane_candidate_dis >= 0 && near_plane_candidate_dis <= 1)) fail("near_plane_candidate_dis must be in [0, 1]");
   if (near_plane_max_excluded < 0) fail("near_plane_max_excluded must be >= 0");
+  if (!(near_plane_min_improvement >= 0 && near_plane_min_improvement < 1)) fail("near_plane_min_improvement must be in [0, 1)");
   if (parallax_max_views < 2) fail("parallax_max_views must be >= 2");
   if (!(rank_tolerance > 0 && rank_tolerance < 1)) fail("rank_tolerance must be in (0, 1)");
   if (!(min_singular_value_ratio >= 0)) fail("min_singular_value_ratio must be >= 0");
@@ -92,12 +93,20 @@ struct Estimate {
   std::vector<Eigen::Vector4d> X;   // homogeneous per point (W = 1 finite; W = 0 on the plane)
   std::vector<Eigen::Vector3d> Q;   // per view
   std::vector<bool> used;           // point was in S
-  internal::NullSpaceSolution ns;
+  internal::NullSpaceSolution ns;       // the solve that gave X, Q
+  internal::NullSpaceSolution ns_unit;  // the first (unit-ray) solve: the data-only diagnostics
   double rms = 0;
   double rms_unit_rays = 0;
   int reweights = 0;
   SolverPath path = SolverPath::kAuto;
 };
+
+// Number of singular values at roundoff level relative to sigma_max (3 trivial ones at least).
+int NullDimension(const internal::NullSpaceSolution& ns, double tol) {
+  int d = 0;
+  for (double s : ns.smallest_singular_values) d += s <= tol * ns.largest_singular_value ? 1 : 0;
+  return std::max(d, 3);
+}
 
 Eigen::Vector3d Project(const Eigen::Matrix3d& h, const Eigen::Vector4d& x, const Eigen::Vector3d& q) {
   return h * (x.head<3>() - x[3] * q);
@@ -236,7 +245,9 @@ class Core {
     }
     Extract(compact, binv, &e);
     e.rms_unit_rays = e.rms;
-    if (!reweight || opt_.weighting != Weighting::kReprojection) {
+    e.ns_unit = e.ns;
+    // No re-weighting from an estimate that is not determined (null space > 4): its depths are meaningless.
+    if (!reweight || opt_.weighting != Weighting::kReprojection || NullDimension(e.ns, opt_.rank_tolerance) > 4) {
       e.ok = true;
       return e;
     }
@@ -470,6 +481,9 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
     raw.push_back(std::move(pts));
   }
   res.timings.homographies_ms = MsSince(t0);
+  if (pb.views.size() < 2) {
+    return finish(Status::kTooFewViews, std::to_string(pb.views.size()) + " view(s) with a usable reference, need 2");
+  }
 
   // 2. Pruning (points in >= 2 views, views with >= 2 points).
   std::vector<bool> view_alive(pb.views.size(), true);
@@ -532,9 +546,9 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
   res.num_points = static_cast<int>(pb.point_ids.size());
   res.num_observations = 0;
   for (const auto& v : pb.views) res.num_observations += static_cast<int>(v.obs.size());
-  if (res.num_views < 2) return finish(Status::kTooFewViews, std::to_string(res.num_views) + " usable view(s), need 2");
   if (res.num_points < 2)
-    return finish(Status::kTooFewPoints, std::to_string(res.num_points) + " usable point(s), need 2 (Thm 2)");
+    return finish(Status::kTooFewPoints, std::to_string(res.num_points) + " point(s) seen in >= 2 views, need 2 (Thm 2)");
+  if (res.num_views < 2) return finish(Status::kTooFewViews, std::to_string(res.num_views) + " usable view(s), need 2");
 
   Core core(opt, sparse_.get(), pb);
   // 3. Visibility sufficiency (Sec 5).
@@ -598,7 +612,10 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
         if (k > 0) ex[order[k - 1]] = true;
         if (!exclusion_ok(ex)) continue;
         const Estimate e = core.Solve(ex, dis, /*reweight=*/false);
-        if (e.ok && e.rms < best) {
+        // A solve whose null space is still > 4-dimensional (exactly on-plane points left in S) is no
+        // candidate and does not count towards the early stop.
+        if (!e.ok || NullDimension(e.ns, opt.rank_tolerance) > 4) continue;
+        if (e.rms < best * (1 - opt.near_plane_min_improvement) - 1e-9) {
           best = e.rms;
           excluded = ex;
           since_best = 0;
@@ -618,13 +635,14 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
   res.path_used = e.path;
   res.reweight_iterations = e.reweights;
   res.sparse_iterations = e.ns.iterations;
-  res.smallest_singular_values = e.ns.smallest_singular_values;
-  res.largest_singular_value = e.ns.largest_singular_value;
-  const auto& sv = e.ns.smallest_singular_values;
+  // Diagnostics of the unit-ray S (depends on the data only, not on the previous iterate).
+  res.smallest_singular_values = e.ns_unit.smallest_singular_values;
+  res.largest_singular_value = e.ns_unit.largest_singular_value;
+  const auto& sv = e.ns_unit.smallest_singular_values;
   res.singular_value_ratio = sv.size() >= 5 ? sv[4] / std::max(sv[3], 1e-300) : 0.0;
-  res.null_space_dimension = 0;
-  for (double s : sv) res.null_space_dimension += s <= opt.rank_tolerance * e.ns.largest_singular_value ? 1 : 0;
-  res.null_space_dimension = std::max(res.null_space_dimension, 3);
+  const auto& svf = e.ns.smallest_singular_values;
+  res.singular_value_ratio_final = svf.size() >= 5 ? svf[4] / std::max(svf[3], 1e-300) : 0.0;
+  res.null_space_dimension = NullDimension(e.ns_unit, opt.rank_tolerance);
 
   // 6. Metric gauge.
   if (opt.metric) {
@@ -694,7 +712,20 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
   std::ostringstream msg;
   if (!e.ns.message.empty()) msg << e.ns.message << "; ";
   Status st = Status::kOk;
-  if (res.null_space_dimension > 4) {
+  // Points left in S exactly on the reference plane (no parallax): each adds the null vector (X_i at point i,
+  // 0 elsewhere), and the true solution is NOT in the null space any more (P_i - Q_j would have to be parallel
+  // to X_i for every j), so the null space is 3 + #on-plane: with ONE such point it has the generic dimension 4
+  // and the computed "solution" is that point's spurious vector. Hence the explicit parallax test.
+  std::vector<std::string> flat;
+  for (int i = 0; i < n; ++i)
+    if (e.used[i] && par[i] <= 1e-9 * std::max(maxpar, 1e-300)) flat.push_back(pb.point_ids[i]);
+  if (!flat.empty()) {
+    st = Status::kCriticalConfiguration;
+    msg << flat.size() << " point(s) in S have no parallax (on the reference plane, Eq 18), e.g. " << flat[0]
+        << " (on the plane, or on a line through all centres that see it: Thm 3 b); exclude them (NearPlaneMode)";
+    const std::string why = DescribeCritical(pb, views, par);
+    if (!why.empty()) msg << "; " << why;
+  } else if (res.null_space_dimension > 4) {
     st = Status::kCriticalConfiguration;
     const std::string why = DescribeCritical(pb, views, par);
     msg << "null space of S has dimension " << res.null_space_dimension << " > 4 although the visibility suffices"

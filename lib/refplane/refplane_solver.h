@@ -47,6 +47,8 @@
 
 #include <Eigen/Core>
 
+#include "common/check.h"  // rigrecon::InputError (Options::Check)
+
 namespace rigrecon::refplane {
 
 // One image: camera id, exposure time and the image points it sees (point id -> pixel, x right, y down).
@@ -123,6 +125,9 @@ struct RefPlaneOptions {
   // (the paper tries up to n/2, which costs n/2 solves); the search stops after 3 k's without improvement.
   double near_plane_candidate_dis = 0.25;
   int near_plane_max_excluded = 10;
+  // kIterative: excluding one more point must lower the RMS by this fraction (and by 1e-9 px): ties, e.g.
+  // noise-free data or triangulated points, keep the smaller exclusion.
+  double near_plane_min_improvement = 0.01;
   OffPlaneReconstruction off_plane = OffPlaneReconstruction::kEq17;
   // Parallax of a point = mean over ordered view pairs (B.5); at most this many views per point are used.
   int parallax_max_views = 30;
@@ -139,8 +144,9 @@ struct RefPlaneOptions {
   // the generic test and the null-space dimension of the data. Roundoff gives ~1e-15; generic data >> 1e-9.
   double rank_tolerance = 1e-9;
   // Status kIllConditioned below this ratio sigma(5th last) / sigma(4th last) (B.3). Noise-free ~1e13; the
-  // paper's near-critical TRA sequence gives < 3 at 1 px noise. 0 disables the test.
-  double min_singular_value_ratio = 1.5;
+  // paper's near-critical TRA sequence gives < 3 at 1 px noise, an exactly critical configuration (Thm 3 b) with
+  // 0.5 px noise 1.9. 0 disables the test.
+  double min_singular_value_ratio = 3.0;
   // Reference homography: three reference points count as collinear when the normalised determinant
   // |det[p_a p_b p_c]| (Hartley-normalised unit vectors) is below this.
   double reference_collinearity_tolerance = 1e-6;
@@ -194,8 +200,12 @@ struct RefPlaneResult {
   std::vector<int> dropped_views;            // input indices of views not used (missing reference, < 2 points)
 
   // Diagnostics.
-  double singular_value_ratio = 0;           // sigma(5th last) / sigma(4th last) of the final S (B.3)
-  std::vector<double> smallest_singular_values;  // ascending, the 3 trivial zeros included (dense: up to 8)
+  // Singular values of the unit-ray S of the final point set (a function of the data only; the re-weighted S
+  // depends on the previous iterate): ratio sigma(5th last) / sigma(4th last) (B.3), the smallest ones
+  // ascending with the 3 trivial zeros first (dense: 8, sparse: 6 with the trivial ones reported as 0).
+  double singular_value_ratio = 0;
+  double singular_value_ratio_final = 0;     // the same for the last (re-weighted) S
+  std::vector<double> smallest_singular_values;
   double largest_singular_value = 0;         // sigma_max (estimate on the sparse path)
   int null_space_dimension = 0;              // # singular values <= rank_tolerance * sigma_max (4 = generic)
   int visibility_rank = -1;                  // rank of the generic S (-1: not checked)

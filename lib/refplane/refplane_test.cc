@@ -126,9 +126,21 @@ TEST(RefPlane, BandVisibilityIsExactOnBothPaths) {
   so.visibility = Visibility::kBand;
   so.band_width = 5;
   const Scene scene = RandomScene(so);
+  RandomSceneOptions small = so;
+  small.num_points = 50;
+  small.num_views = 16;
+  const Scene scene_small = RandomScene(small);
+  {
+    // The paper's 35 x 129 band (Figs 13, 17) on the automatic path (sparse at this size).
+    const RefPlaneResult r = SolveRefPlane(scene.views, scene.reference);
+    EXPECT_EQ(r.path_used, SolverPath::kSparse);
+    ExpectExact(scene, r);
+    EXPECT_EQ(r.num_observations, 129 * 5);
+  }
   for (SolverPath path : {SolverPath::kDense, SolverPath::kSparse}) {
     RefPlaneOptions o;
     o.path = path;
+    const Scene& scene = scene_small;
     const RefPlaneResult r = SolveRefPlane(scene.views, scene.reference, o);
     SCOPED_TRACE(SolverPathName(path));
     EXPECT_EQ(r.path_used, path);

@@ -16,7 +16,9 @@ Eigen::Matrix<double, 3, 4> SceneCamera::P() const {
 namespace {
 
 // Optical frame (x right, y down, z forward) looking from c at target, world z up.
-Eigen::Matrix3d LookAt(const Eigen::Vector3d& c, const Eigen::Vector3d& target) {
+}  // namespace
+
+Eigen::Matrix3d LookAtRotation(const Eigen::Vector3d& c, const Eigen::Vector3d& target) {
   const Eigen::Vector3d f = (target - c).normalized();
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   if (std::abs(f.dot(up)) > 0.999) up = Eigen::Vector3d::UnitY();
@@ -26,6 +28,9 @@ Eigen::Matrix3d LookAt(const Eigen::Vector3d& c, const Eigen::Vector3d& target) 
   rot << r.transpose(), d.transpose(), f.transpose();
   return rot;
 }
+
+namespace {
+Eigen::Matrix3d LookAt(const Eigen::Vector3d& c, const Eigen::Vector3d& target) { return LookAtRotation(c, target); }
 
 void AddReference(Scene* s) {
   s->reference = {"ref:0", "ref:1", "ref:2", "ref:3"};
@@ -149,6 +154,33 @@ Scene PaperCubeScene(const PaperSceneOptions& o) {
     visible[j].insert(visible[j].end(), ids.begin(), ids.end());
   }
   Observe(&s, visible, o.noise_px, !o.perfect_basis, o.with_calibration, &rng);
+  return s;
+}
+
+Scene SceneFromGeometry(const std::map<std::string, Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& centers,
+                        const Eigen::Vector3d& target, const std::vector<std::vector<std::string>>& visible,
+                        double noise_px, uint64_t seed) {
+  Scene s;
+  std::mt19937_64 rng(seed);
+  AddReference(&s);
+  for (const auto& [id, x] : points) s.points[id] = x;
+  Eigen::Matrix3d k;
+  k << 1000, 0, 640, 0, 1000, 360, 0, 0, 1;
+  std::vector<std::vector<std::string>> vis(centers.size());
+  for (size_t j = 0; j < centers.size(); ++j) {
+    SceneCamera cam;
+    cam.K = k;
+    cam.center_world = centers[j];
+    cam.R_camera_world = LookAt(centers[j], target);
+    s.cameras.push_back(cam);
+    vis[j] = {s.reference.begin(), s.reference.end()};
+    if (visible.empty()) {
+      for (const auto& [id, x] : points) vis[j].push_back(id);
+    } else {
+      vis[j].insert(vis[j].end(), visible[j].begin(), visible[j].end());
+    }
+  }
+  Observe(&s, vis, noise_px, true, false, &rng);
   return s;
 }
 

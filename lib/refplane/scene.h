@@ -63,6 +63,16 @@ struct PaperSceneOptions {
 // TRA: fixed orientation, translating horizontally at height 5 from distance 20 to 10.
 Scene PaperCubeScene(const PaperSceneOptions& options);
 
+// Optical frame (x right, y down, z forward) of a camera at `center` looking at `target`, world z up.
+Eigen::Matrix3d LookAtRotation(const Eigen::Vector3d& center, const Eigen::Vector3d& target);
+
+// A scene from given geometry: `points` (non-reference, world), camera centres looking at `target`,
+// K = [1000 0 640; 0 1000 360; 0 0 1], the reference square of RandomScene; `visible[j]` lists the point ids of
+// view j (empty: all points in every view); the reference points are always visible.
+Scene SceneFromGeometry(const std::map<std::string, Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& centers,
+                        const Eigen::Vector3d& target, const std::vector<std::vector<std::string>>& visible = {},
+                        double noise_px = 0, uint64_t seed = 1);
+
 // Expected RMS at the maximum-likelihood optimum for the cube scene (MATH C.3):
 // sqrt(2) sigma sqrt(1 - (11 m + 3 n - 15) / (2 m n)).
 double MlExpectedRms(double sigma, int num_views, int num_points);

@@ -1,0 +1,1 @@
+rigrecon_add_executable(rigrecon-capture SOURCES main.cc DEPS rigrecon::capture)

@@ -162,7 +162,7 @@ ReadResult V4l2Source::Read(Frame* frame) {
     if (MonotonicUtime() < reopen_at_) return result;
     std::string error;
     if (Open(&error)) {
-      GetLogger("capture")->info("v4l2: {} reopened (reopen #{})", options_.source, reopens_);
+      if (reopens_ > 0) GetLogger("capture")->info("v4l2: {} reopened (reopen #{})", options_.source, reopens_);
       last_open_error_.clear();
       return result;
     }

@@ -1,0 +1,10 @@
+# Capture daemon tests. Support code shared with tests/fake_v4l2: test scenes with tags at known corners,
+# running the real binary as a child process.
+if(NOT RIGRECON_BUILD_TESTS)
+  return()
+endif()
+add_library(rigrecon_capture_test_support STATIC tag_scene.cc subprocess.cc)
+target_include_directories(rigrecon_capture_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_definitions(rigrecon_capture_test_support PRIVATE RIGRECON_BINARY_DIR="${PROJECT_BINARY_DIR}")
+target_link_libraries(rigrecon_capture_test_support PUBLIC rigrecon::build_options rigrecon::common LCM::lcm
+  apriltag::apriltag apriltag::utils opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)

@@ -11,6 +11,7 @@
 #include "capture/signal_pipe.h"
 #include "common/check.h"
 #include "common/logging.h"
+#include "config/rig_config.h"
 
 namespace rigrecon::capture {
 namespace {
@@ -65,6 +66,58 @@ void AddFlags(CLI::App& app, Flags& f) {
 
 bool Given(const CLI::App& app, const char* name) { return app.count(name) > 0; }
 
+DetectorOptions DetectorFromConfig(const config::DetectorConfig& d) {
+  DetectorOptions o;
+  o.family = d.family;
+  o.quad_decimate = d.quad_decimate;
+  o.quad_sigma = d.quad_sigma;
+  o.nthreads = d.nthreads;
+  o.refine_edges = d.refine_edges;
+  o.decode_sharpening = d.decode_sharpening;
+  o.max_hamming = d.max_hamming;
+  o.min_decision_margin = d.min_decision_margin;
+  return o;
+}
+
+// Rig YAML -> daemon options for one camera (before the flags are applied).
+void ApplyRigConfig(const config::RigConfig& rig, const std::string& camera_id, DaemonOptions* o) {
+  const config::CameraConfig* cam = rig.FindCamera(camera_id);
+  if (cam == nullptr) {
+    std::string known;
+    for (const auto& c : rig.cameras) known += (known.empty() ? "" : ", ") + c.id;
+    throw InputError("camera '" + camera_id + "' is not in " + rig.path + " (cameras: " + known + ")");
+  }
+  o->camera_id = cam->id;
+  o->source.backend = cam->backend;
+  o->source.source = cam->source;
+  o->source.timestamps = cam->timestamps;
+  o->source.fps = cam->fps;
+  o->source.rate = ParseRate(cam->rate);
+  o->source.loop = cam->loop;
+  o->source.width = cam->width;
+  o->source.height = cam->height;
+  o->source.pixel_format = cam->pixel_format;
+  o->detector = DetectorFromConfig(rig.detector);
+  o->lcm_url = rig.lcm.url;
+  o->channel_prefix = rig.lcm.channel_prefix;
+  o->channel_suffix = rig.lcm.channel_suffix;
+}
+
+// The detector flags given on the command line, applied over `o`.
+void ApplyDetectorFlags(const CLI::App& app, const Flags& f, DetectorOptions* o) {
+  if (Given(app, "--family")) o->family = f.family;
+  if (Given(app, "--decimate")) o->quad_decimate = f.decimate;
+  if (Given(app, "--sigma")) o->quad_sigma = f.sigma;
+  if (Given(app, "--refine-edges")) {
+    if (f.refine_edges != 0 && f.refine_edges != 1) throw InputError("--refine-edges must be 0 or 1");
+    o->refine_edges = f.refine_edges == 1;
+  }
+  if (Given(app, "--sharpening")) o->decode_sharpening = f.sharpening;
+  if (Given(app, "--threads")) o->nthreads = f.threads;
+  if (Given(app, "--max-hamming")) o->max_hamming = f.max_hamming;
+  if (Given(app, "--min-margin")) o->min_decision_margin = f.min_margin;
+}
+
 }  // namespace
 
 CaptureCommandLine ParseCaptureCommandLine(const std::vector<std::string>& args) {
@@ -79,7 +132,8 @@ CaptureCommandLine ParseCaptureCommandLine(const std::vector<std::string>& args)
   cl.config_path = f.config;
   DaemonOptions& o = cl.options;
   if (!f.config.empty()) {
-    throw InputError("--config: the rig YAML loader is not in this build yet");
+    if (f.camera.empty()) throw InputError("--config needs --camera to say which camera of the rig to run");
+    ApplyRigConfig(config::LoadRigConfig(f.config), f.camera, &o);
   }
   if (Given(app, "--camera")) o.camera_id = f.camera;
   if (Given(app, "--backend")) o.source.backend = f.backend;
@@ -97,17 +151,7 @@ CaptureCommandLine ParseCaptureCommandLine(const std::vector<std::string>& args)
   if (Given(app, "--height")) o.source.height = f.height;
   if (Given(app, "--pixel-format")) o.source.pixel_format = f.pixel_format;
   if (Given(app, "--buffers")) o.source.v4l2_buffers = f.buffers;
-  if (Given(app, "--family")) o.detector.family = f.family;
-  if (Given(app, "--decimate")) o.detector.quad_decimate = f.decimate;
-  if (Given(app, "--sigma")) o.detector.quad_sigma = f.sigma;
-  if (Given(app, "--refine-edges")) {
-    if (f.refine_edges != 0 && f.refine_edges != 1) throw InputError("--refine-edges must be 0 or 1");
-    o.detector.refine_edges = f.refine_edges == 1;
-  }
-  if (Given(app, "--sharpening")) o.detector.decode_sharpening = f.sharpening;
-  if (Given(app, "--threads")) o.detector.nthreads = f.threads;
-  if (Given(app, "--max-hamming")) o.detector.max_hamming = f.max_hamming;
-  if (Given(app, "--min-margin")) o.detector.min_decision_margin = f.min_margin;
+  ApplyDetectorFlags(app, f, &o.detector);
   if (Given(app, "--lcm-url")) o.lcm_url = f.lcm_url;
   if (Given(app, "--channel-prefix")) o.channel_prefix = f.prefix;
   if (Given(app, "--channel-suffix")) o.channel_suffix = f.suffix;
@@ -136,6 +180,21 @@ int RunCaptureMain(int argc, char** argv) {
     const int signal_fd = SignalPipe::Install({SIGINT, SIGTERM, SIGHUP});
     ::signal(SIGPIPE, SIG_IGN);
     CaptureDaemon daemon(cl.options);
+    if (!cl.config_path.empty()) {
+      // SIGHUP: re-read the rig YAML's detector section; the detector flags still win.
+      daemon.SetReloadCallback([args, path = cl.config_path]() {
+        CLI::App app{kDescription, "rigrecon-capture"};
+        Flags f;
+        AddFlags(app, f);
+        std::vector<std::string> reversed(args.rbegin(), args.rend() - 1);
+        app.parse(reversed);
+        const config::RigConfig rig = config::LoadRigConfig(path);
+        DetectorOptions d = DetectorFromConfig(rig.detector);
+        ApplyDetectorFlags(app, f, &d);
+        d.Check();
+        return d;
+      });
+    }
     return daemon.Run(signal_fd);
   } catch (const InputError& e) {
     std::fprintf(stderr, "rigrecon-capture: error: %s\n", e.what());

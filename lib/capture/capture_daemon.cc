@@ -10,7 +10,6 @@
 #include <cmath>
 #include <cstring>
 
-#include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 
 #include "capture/signal_pipe.h"
@@ -48,10 +47,10 @@ CaptureDaemon::CaptureDaemon(const DaemonOptions& options, std::unique_ptr<Frame
   options_.Check();
   RIGRECON_CHECK(source_ != nullptr);
   detector_ = std::make_unique<TagDetector>(options_.detector);
-  lcm_ = options_.lcm_url.empty() ? std::make_unique<lcm::LCM>() : std::make_unique<lcm::LCM>(options_.lcm_url);
-  if (!lcm_->good()) throw InputError("cannot open the LCM bus '" + options_.lcm_url + "'");
-  tags_channel_ = options_.channel_prefix + "TAGS_" + options_.camera_id + options_.channel_suffix;
-  status_channel_ = options_.channel_prefix + "CAPTURE_STATUS_" + options_.camera_id + options_.channel_suffix;
+  bus_ = std::make_unique<bus::Bus>(options_.lcm_url);  // throws InputError
+  const bus::ChannelNames names{options_.channel_prefix, options_.channel_suffix};
+  tags_channel_ = names.Tags(options_.camera_id);
+  status_channel_ = names.CaptureStatus(options_.camera_id);
   RIGRECON_CHECK(::pipe2(wake_pipe_, O_NONBLOCK | O_CLOEXEC) == 0) << std::strerror(errno);
   OpenJsonOut(false);
   msg_.camera_id = options_.camera_id;
@@ -173,7 +172,7 @@ void CaptureDaemon::ProcessFrame(const Frame& frame) {
   ++frames_;
   width_ = msg_.width;
   height_ = msg_.height;
-  if (lcm_->publish(tags_channel_, &msg_) == 0) {
+  if (bus_->Publish(tags_channel_, msg_)) {
     ++published_;
   } else {
     RecordError("LCM publish on " + tags_channel_ + " failed");
@@ -219,7 +218,7 @@ void CaptureDaemon::PublishStatus() {
   s.height = height_;
   s.last_error = last_error_;
   s.last_error_utime = last_error_utime_;
-  if (lcm_->publish(status_channel_, &s) != 0) {
+  if (!bus_->Publish(status_channel_, s)) {
     ++errors_;  // not RecordError: a failing bus would log at 1 Hz
   }
 }
@@ -261,15 +260,14 @@ bool CaptureDaemon::Step() {
 }
 
 void CaptureDaemon::DrainBus() {
-  while (lcm_->handleTimeout(0) > 0) {
-  }
+  bus_->Drain();
 }
 
 int CaptureDaemon::Run(int signal_fd) {
   auto log = GetLogger("capture");
   const int64_t status_period_us = static_cast<int64_t>(options_.status_period_s * 1e6);
   int64_t next_status = MonotonicUtime();  // first status at once ("starting")
-  const int lcm_fd = lcm_->getFileno();
+  const int lcm_fd = bus_->Fileno();
   bool stop = false;
   while (!stop) {
     const int64_t now = MonotonicUtime();

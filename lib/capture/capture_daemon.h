@@ -18,15 +18,12 @@
 #include <string>
 #include <vector>
 
+#include "bus/bus.h"
 #include "capture/frame_source.h"
 #include "capture/tag_detector.h"
 #include "common/percentiles.h"
 #include "rigrecon/capture_status_t.hpp"
 #include "rigrecon/tag_frame_t.hpp"
-
-namespace lcm {
-class LCM;
-}
 
 namespace rigrecon::capture {
 
@@ -34,7 +31,7 @@ struct DaemonOptions {
   std::string camera_id;           // required, [A-Za-z0-9_-]+ (it is part of channel names)
   SourceOptions source;
   DetectorOptions detector;
-  std::string lcm_url;             // "" = LCM's default (LCM_DEFAULT_URL or udpm://239.255.76.67:7667?ttl=0)
+  std::string lcm_url;             // "" = LCM's default (LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
   std::string channel_prefix;      // channels: <prefix>TAGS_<camera><suffix>, <prefix>CAPTURE_STATUS_<camera><suffix>
   std::string channel_suffix;
   double status_period_s = 1.0;    // s, > 0
@@ -86,7 +83,7 @@ class CaptureDaemon {
   DaemonStats Stats() const;
   const std::string& TagsChannel() const { return tags_channel_; }
   const std::string& StatusChannel() const { return status_channel_; }
-  lcm::LCM& Lcm() { return *lcm_; }
+  bus::Bus& Bus() { return *bus_; }
   const FrameSource& Source() const { return *source_; }
 
  private:
@@ -99,7 +96,7 @@ class CaptureDaemon {
   DaemonOptions options_;
   std::unique_ptr<FrameSource> source_;
   std::unique_ptr<TagDetector> detector_;
-  std::unique_ptr<lcm::LCM> lcm_;
+  std::unique_ptr<bus::Bus> bus_;
   std::string tags_channel_;
   std::string status_channel_;
   std::function<DetectorOptions()> reload_;

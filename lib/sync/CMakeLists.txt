@@ -1,0 +1,4 @@
+rigrecon_add_library(sync
+  SOURCES frame_synchronizer.cc
+  DEPS rigrecon::common rigrecon::lcmtypes Eigen3::Eigen)
+rigrecon_add_test(sync_test SOURCES frame_synchronizer_test.cc DEPS rigrecon::sync)

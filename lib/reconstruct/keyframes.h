@@ -1,0 +1,30 @@
+// Keyframe selection for the sliding window (MATH.md C.1): a window of F consecutive frames of smooth motion
+// barely spans the 5-D motion subspace and the closed form then degrades badly (trig conditioning ~1e-3), so
+// the window's frames are chosen from a longer history to spread in image motion, which for a rigid object on
+// a plane means spread in rotation and translation.
+//
+// Method: farthest-point sampling in observation space. The newest frame is always a keyframe (the window
+// must be current). Candidates are history frames that see every camera of the newest frame (that has at least
+// `count` frames in the history) and at least `min_coverage` of the newest frame's
+// (camera, point) observations, so that few points are dropped by the "seen in every window frame" rule. The
+// distance of two frames is the RMS image displacement over the newest frame's observations both see (px).
+// Greedy: repeatedly add the candidate whose distance to the nearest chosen keyframe is largest (ties: the
+// newer frame). O(F x history x points). Returns indices into `history`, ascending (= ascending time).
+#pragma once
+
+#include <deque>
+#include <vector>
+
+#include "sync/frame_synchronizer.h"
+
+namespace rigrecon::reconstruct {
+
+struct KeyframeSelection {
+  std::vector<int> indices;   // into history, ascending
+  double min_spacing_px = 0;  // distance of the last keyframe added to its nearest neighbour (spread quality)
+  int candidates = 0;
+};
+
+KeyframeSelection SelectKeyframes(const std::deque<sync::SyncedFrame>& history, int count, double min_coverage);
+
+}  // namespace rigrecon::reconstruct

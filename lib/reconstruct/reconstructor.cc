@@ -1,0 +1,558 @@
+#include "reconstruct/reconstructor.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "common/check.h"
+#include "common/logging.h"
+#include "reconstruct/keyframes.h"
+
+namespace rigrecon::reconstruct {
+namespace {
+
+double WallMs(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+int TagOf(const std::string& point_id) {
+  const auto colon = point_id.find(':');
+  try {
+    return std::stoi(point_id.substr(0, colon));
+  } catch (...) {
+    return -1;
+  }
+}
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
+  return s;
+}
+
+}  // namespace
+
+void ReconstructorOptions::Check() const {
+  if (status_period_us <= 0) throw InputError("reconstruct: status_period_us must be positive");
+  if (refplane_period_us < 0) throw InputError("reconstruct: refplane_period_us must be >= 0");
+  if (!(keyframe_min_coverage >= 0 && keyframe_min_coverage <= 1)) {
+    throw InputError("reconstruct: keyframe_min_coverage must be in [0, 1]");
+  }
+  if (refplane_max_object_frames < 0) throw InputError("reconstruct: refplane_max_object_frames must be >= 0");
+  if (!(merge_max_camera_rel > 0)) throw InputError("reconstruct: merge_max_camera_rel must be positive");
+  if (backwards_tolerance_us < 0) throw InputError("reconstruct: backwards_tolerance_us must be >= 0");
+  if (max_trajectory_frames < 0) throw InputError("reconstruct: max_trajectory_frames must be >= 0");
+}
+
+namespace {
+sync::SyncOptions MakeSyncOptions(const config::RigConfig& rig, const ReconstructorOptions& o) {
+  sync::SyncOptions s;
+  for (const auto& c : rig.cameras) {
+    s.cameras.push_back(c.id);
+    s.clock_offset_us[c.id] = c.clock_offset_us;
+  }
+  s.period_us = rig.reconstruct.period_us;
+  s.tolerance_us = rig.reconstruct.sync_tolerance_us;
+  s.max_buffer_frames = rig.reconstruct.max_buffer_frames;
+  s.max_delay_us = o.sync_max_delay_us;
+  return s;
+}
+}  // namespace
+
+Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions options, PlanarSolver* planar,
+                             RefplaneSolver* refplane, ResultSink* sink, std::function<int64_t()> clock)
+    : rig_cfg_(rig),
+      options_(options),
+      planar_(planar),
+      refplane_(refplane),
+      sink_(sink),
+      clock_(std::move(clock)),
+      names_{rig.lcm.channel_prefix, rig.lcm.channel_suffix},
+      sync_(MakeSyncOptions(rig, options)) {
+  rig_cfg_.Check();
+  options_.Check();
+  RIGRECON_CHECK(planar_ != nullptr);
+  RIGRECON_CHECK(sink_ != nullptr);
+  for (const auto& c : rig.cameras) camera_ids_.push_back(c.id);
+  object_tags_.insert(rig.tags.object_ids.begin(), rig.tags.object_ids.end());
+  static_tags_.insert(rig.tags.world_ids.begin(), rig.tags.world_ids.end());
+  if (rig.tags.reference_id) static_tags_.insert(*rig.tags.reference_id);
+  if (object_tags_.empty()) throw InputError("reconstruct: tags.object_ids is empty (the planar solver needs them)");
+  frames_accepted_.assign(camera_ids_.size(), 0);
+  last_frame_utime_.assign(camera_ids_.size(), 0);
+  bus::TagFrameLimits limits;
+  limits.cameras = rig.CameraIds();
+  limits.backwards_tolerance_us = options_.backwards_tolerance_us;
+  validator_ = std::make_unique<bus::TagFrameValidator>(limits, names_, clock_);
+  if (!refplane_ || !rig.tags.reference_id) last_refplane_status_ = "NOT_CONFIGURED";
+}
+
+void Reconstructor::Attach(bus::MessageRouter* router) {
+  router_ = router;
+  router->Add<tag_frame_t>(
+      names_.TagsPattern(), [this](const tag_frame_t& f, const bus::ReceiveInfo& i) { OnTagFrame(f, i); },
+      validator_->AsValidator());
+}
+
+void Reconstructor::Attach(bus::Bus* bus) {
+  router_ = &bus->router();
+  bus->Subscribe<tag_frame_t>(
+      names_.TagsPattern(), [this](const tag_frame_t& f, const bus::ReceiveInfo& i) { OnTagFrame(f, i); },
+      validator_->AsValidator());
+}
+
+void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&) {
+  const int k = sync_.CameraIndex(frame.camera_id);
+  if (k < 0) return;  // the validator already refuses unknown cameras
+  ++frames_accepted_[static_cast<std::size_t>(k)];
+  last_frame_utime_[static_cast<std::size_t>(k)] = std::max(last_frame_utime_[static_cast<std::size_t>(k)], frame.utime);
+  image_size_[frame.camera_id] = {frame.width, frame.height};
+  sync::PointMap points;
+  for (const tag_detection_t& d : frame.detections) {
+    if (object_tags_.count(d.id) == 0 && static_tags_.count(d.id) == 0) continue;
+    for (int c = 0; c < 4; ++c) points[sync::PointId(d.id, c)] = Eigen::Vector2d(d.corners[c][0], d.corners[c][1]);
+    points[sync::PointId(d.id, -1)] = Eigen::Vector2d(d.center[0], d.center[1]);
+  }
+  sync_.Add(frame.camera_id, frame.utime, frame.seq, std::move(points));
+  for (sync::SyncedFrame& f : sync_.Poll()) OnSynced(std::move(f));
+}
+
+void Reconstructor::OnSynced(sync::SyncedFrame frame) {
+  ++stats_.synced_frames;
+  history_.push_back(std::move(frame));
+  while (static_cast<int>(history_.size()) > rig_cfg_.reconstruct.keyframe_history) {
+    history_.pop_front();
+  }
+  ++since_solve_;
+  if (static_cast<int>(history_.size()) >= rig_cfg_.reconstruct.window && since_solve_ >= rig_cfg_.reconstruct.step) {
+    since_solve_ = 0;
+    SolveWindow();
+  }
+}
+
+void Reconstructor::SolveWindow() {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const int F = rig_cfg_.reconstruct.window;
+  const KeyframeSelection sel = SelectKeyframes(history_, F, options_.keyframe_min_coverage);
+
+  // Observations of the object's tags at the keyframes; per camera only the points seen in every keyframe.
+  io::Observations obs;
+  std::vector<std::string> missing;
+  for (std::size_t k = 0; k < camera_ids_.size(); ++k) {
+    std::optional<std::set<std::string>> common;
+    for (int i : sel.indices) {
+      std::set<std::string> ids;
+      for (const auto& [id, x] : history_[static_cast<std::size_t>(i)].points[k]) {
+        if (object_tags_.count(TagOf(id))) ids.insert(id);
+      }
+      if (!common) {
+        common = std::move(ids);
+      } else {
+        std::set<std::string> both;
+        std::set_intersection(common->begin(), common->end(), ids.begin(), ids.end(), std::inserter(both, both.end()));
+        common = std::move(both);
+      }
+      if (common->empty()) break;
+    }
+    if (!common || common->empty()) {
+      missing.push_back(camera_ids_[k]);
+      continue;
+    }
+    io::CameraInfo info;
+    info.id = camera_ids_[k];
+    auto size = image_size_.find(info.id);
+    if (size != image_size_.end()) std::tie(info.width, info.height) = size->second;
+    obs.cameras.push_back(info);
+    for (int i : sel.indices) {
+      const sync::SyncedFrame& f = history_[static_cast<std::size_t>(i)];
+      io::ObservationFrame of;
+      of.utime = f.utime;
+      of.camera = info.id;
+      for (const std::string& id : *common) of.points[id] = f.points[k].at(id);
+      obs.frames.push_back(std::move(of));
+    }
+  }
+  last_missing_cameras_ = Join(missing);
+
+  PlanarSolveOptions popt;
+  popt.refine = rig_cfg_.reconstruct.refine;
+  PlanarEstimate e;
+  if (obs.cameras.empty()) {
+    e.status = -1;
+    e.status_name = "NO_OBSERVATIONS";
+    e.message = "no camera sees an object point in every keyframe";
+  } else {
+    e = planar_->Solve(obs, popt);
+  }
+  if (e.utimes.empty() && e.ok()) {
+    for (int i : sel.indices) e.utimes.push_back(history_[static_cast<std::size_t>(i)].utime);
+  }
+  ++stats_.windows;
+  std::string note;
+  PlanarEstimate published = e;
+  if (e.ok()) {
+    ++stats_.windows_ok;
+    ToAxisFrame(&e);
+    if (rig_.empty()) {
+      MergeIntoRig(e, &rig_);
+      ++stats_.windows_merged;
+      published = e;
+    } else {
+      const RigAlignment al = AlignToRig(e, rig_);
+      if (!al.ok) {
+        ++stats_.windows_not_aligned;
+        note = "window not aligned to the rig estimate (" + al.message + "); published in its own gauge";
+        published = e;
+      } else {
+        published = ApplyAlignment(e, al);
+        if (rig_.windows_merged >= options_.merge_min_windows_for_gate &&
+            al.camera_rel_error > options_.merge_max_camera_rel) {
+          note = "not merged: cameras differ from the rig estimate by " + std::to_string(al.camera_rel_error);
+        } else {
+          MergeIntoRig(published, &rig_);
+          ++stats_.windows_merged;
+        }
+      }
+    }
+    UpdateTrajectory();
+    last_ok_window_ = published;
+  }
+  if (!missing.empty()) {
+    note += std::string(note.empty() ? "" : "; ") + "cameras without points in every keyframe: " + last_missing_cameras_;
+  }
+  if (!note.empty()) published.message += std::string(published.message.empty() ? "" : "; ") + note;
+  last_planar_status_ = e.status_name;
+  last_window_ = published;
+
+  // Unwrapped angle range over the window (keyframe selection quality, MATH C.1).
+  double spread = 0;
+  if (!published.angles.empty()) {
+    double a = published.angles[0], lo = a, hi = a;
+    for (std::size_t f = 1; f < published.angles.size(); ++f) {
+      a += std::remainder(published.angles[f] - published.angles[f - 1], 2 * M_PI);
+      lo = std::min(lo, a);
+      hi = std::max(hi, a);
+    }
+    spread = hi - lo;
+  }
+  if (refplane_ && rig_cfg_.tags.reference_id &&
+      (last_refplane_utime_ == 0 || Now() - last_refplane_utime_ >= options_.refplane_period_us)) {
+    last_refplane_utime_ = Now();
+    SolveRefplane(sel.indices);
+  }
+  const double solve_ms = WallMs(wall0);
+  stats_.solve_ms.push_back(solve_ms);
+  solve_ms_.Add(solve_ms);
+  const double latency_ms = static_cast<double>(Now() - history_.back().newest_exposure_utime) / 1000.0;
+  latency_ms_.Add(latency_ms);
+  stats_.latency_ms.Add(latency_ms);
+  sink_->OnPlanar(ToMessage(published, spread, latency_ms, options_.deterministic ? 0.0 : solve_ms));
+}
+
+void Reconstructor::UpdateTrajectory() {
+  for (const sync::SyncedFrame& f : history_) {
+    if (f.utime <= trajectory_until_) continue;
+    trajectory_until_ = f.utime;
+    auto pose = PoseFromCameras(rig_, camera_ids_, f.points, f.utime);
+    if (!pose) continue;
+    traj_sq_sum_ += pose->rms_px * pose->rms_px * pose->num_points;
+    traj_obs_ += pose->num_points;
+    trajectory_.push_back(*pose);
+    if (options_.max_trajectory_frames > 0 && static_cast<int64_t>(trajectory_.size()) > 2 * options_.max_trajectory_frames) {
+      trajectory_.erase(trajectory_.begin(), trajectory_.end() - options_.max_trajectory_frames);
+    }
+  }
+}
+
+void Reconstructor::SolveRefplane(const std::vector<int>& keyframes) {
+  const int ref = *rig_cfg_.tags.reference_id;
+  std::vector<std::string> reference;
+  for (int c = 0; c < 4; ++c) reference.push_back(sync::PointId(ref, c));
+  // Object points at a few keyframes spread over the window (distinct 3-D points "<id>@<utime>").
+  std::vector<int> object_frames;
+  const int n = static_cast<int>(keyframes.size());
+  const int m = std::min(n, options_.refplane_max_object_frames);
+  for (int j = 0; j < m; ++j) object_frames.push_back(keyframes[static_cast<std::size_t>(m == 1 ? n - 1 : j * (n - 1) / (m - 1))]);
+  io::Observations obs;
+  for (std::size_t k = 0; k < camera_ids_.size(); ++k) {
+    // Static tags: mean over the keyframes that see them.
+    std::map<std::string, std::pair<Eigen::Vector2d, int>> sum;
+    for (int i : keyframes) {
+      for (const auto& [id, x] : history_[static_cast<std::size_t>(i)].points[k]) {
+        if (!static_tags_.count(TagOf(id))) continue;
+        auto& s = sum[id];
+        if (s.second == 0) s.first.setZero();
+        s.first += x;
+        ++s.second;
+      }
+    }
+    io::ObservationFrame view;
+    view.camera = camera_ids_[k];
+    view.utime = history_.back().utime;
+    for (const auto& [id, s] : sum) view.points[id] = s.first / s.second;
+    bool has_reference = true;
+    for (const auto& r : reference) has_reference = has_reference && view.points.count(r);
+    if (!has_reference) continue;
+    for (int i : object_frames) {
+      const sync::SyncedFrame& f = history_[static_cast<std::size_t>(i)];
+      for (const auto& [id, x] : f.points[k]) {
+        if (object_tags_.count(TagOf(id))) view.points[id + "@" + std::to_string(f.utime)] = x;
+      }
+    }
+    io::CameraInfo info;
+    info.id = view.camera;
+    auto size = image_size_.find(info.id);
+    if (size != image_size_.end()) std::tie(info.width, info.height) = size->second;
+    obs.cameras.push_back(info);
+    obs.frames.push_back(std::move(view));
+  }
+  RefplaneEstimate r;
+  if (obs.frames.size() < 2) {
+    r.status = -1;
+    r.status_name = "NOT_ENOUGH_VIEWS";
+    r.message = std::to_string(obs.frames.size()) + " camera(s) see the reference tag " + std::to_string(ref) + "; need 2";
+  } else {
+    r = refplane_->Solve(obs, reference);
+  }
+  ++stats_.refplane_solves;
+  if (r.ok()) ++stats_.refplane_ok;
+  last_refplane_status_ = r.status_name;
+
+  refplane_t msg{};
+  msg.utime = history_.back().utime;
+  msg.seq = refplane_seq_++;
+  msg.status = r.status;
+  msg.status_name = r.status_name;
+  msg.message = r.message;
+  msg.frame_kind = r.frame_kind;
+  for (const auto& [id, x] : r.points) {
+    msg.point_ids.push_back(id);
+    msg.points.push_back({x.x(), x.y(), x.z()});
+  }
+  msg.num_points = static_cast<int32_t>(msg.point_ids.size());
+  for (const RefplaneView& v : r.views) {
+    refplane_view_t rv{};
+    rv.utime = v.utime;
+    rv.seq = msg.seq;
+    rv.camera_id = v.camera;
+    for (int i = 0; i < 3; ++i) rv.center[i] = v.center(i);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 4; ++j) rv.P[i][j] = v.P(i, j);
+    }
+    msg.views.push_back(rv);
+  }
+  msg.num_views = static_cast<int32_t>(msg.views.size());
+  msg.singular_value_ratio = r.singular_value_ratio;
+  msg.rms_px = r.rms_px;
+  msg.excluded_ids = r.excluded_points;
+  msg.num_excluded = static_cast<int32_t>(msg.excluded_ids.size());
+  msg.solve_time_ms = options_.deterministic ? 0.0 : r.solve_time_ms;
+  sink_->OnRefplane(msg);
+}
+
+planar_motion_t Reconstructor::ToMessage(const PlanarEstimate& e, double spread, double latency_ms, double solve_ms) {
+  planar_motion_t m{};
+  m.utime = history_.empty() ? 0 : history_.back().utime;
+  m.seq = planar_seq_++;
+  m.status = e.status;
+  m.status_name = e.status_name;
+  m.message = e.message;
+  m.ambiguities = Join(e.ambiguities);
+  const bool has_frames = e.angles.size() == e.utimes.size() && e.t.size() == e.utimes.size();
+  if (has_frames) {
+    for (std::size_t f = 0; f < e.utimes.size(); ++f) {
+      m.frame_utimes.push_back(e.utimes[f]);
+      m.angle.push_back(e.angles[f]);
+      m.t.push_back({e.t[f].x(), e.t[f].y()});
+    }
+  }
+  m.num_frames = static_cast<int32_t>(m.frame_utimes.size());
+  for (int i = 0; i < 3; ++i) {
+    m.axis[i] = e.axis(i);
+    for (int j = 0; j < 2; ++j) m.plane_basis[i][j] = e.plane_basis(i, j);
+  }
+  // Cameras: the accumulated rig estimate when this window was merged into it, else the window's own.
+  std::vector<PlanarCamera> cams;
+  if (e.ok() && !rig_.empty()) {
+    for (const auto& [id, c] : rig_.cameras) cams.push_back(c);
+  } else {
+    cams = e.cameras;
+  }
+  for (const PlanarCamera& c : cams) {
+    affine_camera_t a{};
+    a.utime = m.utime;
+    a.seq = m.seq;
+    a.camera_id = c.id;
+    for (int i = 0; i < 2; ++i) {
+      for (int j = 0; j < 4; ++j) a.P[i][j] = c.P(i, j);
+    }
+    a.rho = c.rho;
+    for (const auto& [id, s] : c.points) {
+      a.point_ids.push_back(id);
+      a.points.push_back({s.x(), s.y(), s.z()});
+    }
+    a.num_points = static_cast<int32_t>(a.point_ids.size());
+    m.cameras.push_back(std::move(a));
+  }
+  m.num_cameras = static_cast<int32_t>(m.cameras.size());
+  m.rms_px = e.rms_px;
+  m.rms_closed_form_px = e.rms_closed_form_px;
+  m.singular_values = e.singular_values;
+  m.num_singular_values = static_cast<int32_t>(m.singular_values.size());
+  m.trig_conditioning = e.trig_conditioning;
+  m.angle_spread = spread;
+  m.solve_time_ms = solve_ms;
+  m.latency_ms = latency_ms;
+  return m;
+}
+
+std::string Reconstructor::state() const {
+  if (finished_) return "stopping";
+  if (stats_.windows == 0) return "waiting";
+  if (last_planar_status_ != "OK" || !last_missing_cameras_.empty()) return "degraded";
+  return "running";
+}
+
+reconstruct_status_t Reconstructor::MakeStatus(const std::string& st) {
+  reconstruct_status_t s{};
+  s.utime = Now();
+  s.seq = status_seq_++;
+  s.state = st;
+  s.camera_ids = camera_ids_;
+  s.num_cameras = static_cast<int32_t>(camera_ids_.size());
+  s.frames_accepted = frames_accepted_;
+  s.last_frame_utime = last_frame_utime_;
+  int64_t accepted = 0;
+  for (int64_t a : frames_accepted_) accepted += a;
+  s.accepted = accepted;
+  if (router_) {
+    for (const auto& [name, count] : router_->counters().Snapshot(false)) {
+      s.reject_reasons.push_back(name);
+      s.reject_counts.push_back(count);
+    }
+  }
+  int64_t too_late = 0, duplicates = 0;
+  for (std::size_t k = 0; k < camera_ids_.size(); ++k) {
+    too_late += sync_.stats(static_cast<int>(k)).too_late;
+    duplicates += sync_.stats(static_cast<int>(k)).duplicates;
+  }
+  if (too_late > 0) {
+    s.reject_reasons.push_back("sync_too_late");
+    s.reject_counts.push_back(too_late);
+  }
+  if (duplicates > 0) {
+    s.reject_reasons.push_back("sync_duplicate");
+    s.reject_counts.push_back(duplicates);
+  }
+  s.num_reject_reasons = static_cast<int32_t>(s.reject_reasons.size());
+  s.window_fill = static_cast<int32_t>(std::min<std::size_t>(history_.size(), static_cast<std::size_t>(rig_cfg_.reconstruct.window)));
+  s.window_size = rig_cfg_.reconstruct.window;
+  s.windows_solved = stats_.windows_ok;
+  s.windows_failed = stats_.windows - stats_.windows_ok;
+  s.last_planar_status = last_planar_status_;
+  s.last_refplane_status = last_refplane_status_;
+  s.solve_ms_p50 = options_.deterministic ? 0.0f : static_cast<float>(solve_ms_.Percentile(50));
+  s.solve_ms_p99 = options_.deterministic ? 0.0f : static_cast<float>(solve_ms_.Percentile(99));
+  s.latency_ms_p50 = static_cast<float>(latency_ms_.Percentile(50));
+  s.latency_ms_p99 = static_cast<float>(latency_ms_.Percentile(99));
+  return s;
+}
+
+void Reconstructor::Tick() {
+  const int64_t now = Now();
+  if (now <= 0) return;
+  if (next_status_utime_ == 0) next_status_utime_ = now + options_.status_period_us;
+  if (now < next_status_utime_) return;
+  next_status_utime_ += options_.status_period_us;
+  if (next_status_utime_ <= now) next_status_utime_ = now + options_.status_period_us;
+  sink_->OnStatus(MakeStatus(state()));
+}
+
+void Reconstructor::Finish() {
+  if (finished_) return;
+  for (sync::SyncedFrame& f : sync_.Flush()) OnSynced(std::move(f));
+  if (since_solve_ > 0 && static_cast<int>(history_.size()) >= rig_cfg_.reconstruct.window) {
+    since_solve_ = 0;
+    SolveWindow();
+  }
+  finished_ = true;
+  sink_->OnStatus(MakeStatus("stopping"));
+}
+
+PlanarEstimate Reconstructor::RigEstimate() const {
+  PlanarEstimate e;
+  if (rig_.empty()) {
+    if (last_window_) {
+      e.status = last_window_->status;
+      e.status_name = last_window_->status_name;
+      e.message = last_window_->message;
+    } else {
+      e.status = -1;
+      e.status_name = "NO_WINDOW";
+      e.message = "no window was solved (" + std::to_string(stats_.synced_frames) + " synchronised frames, window " +
+                  std::to_string(rig_cfg_.reconstruct.window) + ")";
+    }
+    return e;
+  }
+  e.status = 0;
+  e.status_name = "OK";
+  e.message = std::to_string(rig_.windows_merged) + " windows merged of " + std::to_string(stats_.windows) +
+              " solved; trajectory from the accumulated cameras";
+  if (last_ok_window_) {
+    e.ambiguities = last_ok_window_->ambiguities;
+    e.rms_closed_form_px = last_ok_window_->rms_closed_form_px;
+    e.singular_values = last_ok_window_->singular_values;
+    e.trig_conditioning = last_ok_window_->trig_conditioning;
+    e.dropped_points = last_ok_window_->dropped_points;
+  }
+  for (const FramePose& p : trajectory_) {
+    e.utimes.push_back(p.utime);
+    e.angles.push_back(p.angle);
+    e.t.push_back(p.t);
+  }
+  for (const auto& [id, c] : rig_.cameras) e.cameras.push_back(c);
+  e.rms_px = traj_obs_ > 0 ? std::sqrt(traj_sq_sum_ / static_cast<double>(traj_obs_)) : 0.0;
+  double total = 0;
+  for (double ms : stats_.solve_ms) total += ms;
+  e.solve_time_ms = total;
+  return e;
+}
+
+std::string PlanarResultJson(const PlanarEstimate& e, bool zero_times) {
+  using Json = nlohmann::ordered_json;
+  Json j;
+  j["format"] = "rigrecon.planar_result/1";
+  j["status"] = e.status_name;
+  j["message"] = e.message;
+  j["ambiguities"] = e.ambiguities;
+  j["axis"] = {e.axis.x(), e.axis.y(), e.axis.z()};
+  j["plane_basis"] = Json::array();
+  for (int i = 0; i < 3; ++i) j["plane_basis"].push_back({e.plane_basis(i, 0), e.plane_basis(i, 1)});
+  j["frames"] = Json::array();
+  for (std::size_t f = 0; f < e.utimes.size() && f < e.angles.size() && f < e.t.size(); ++f) {
+    j["frames"].push_back({{"utime", e.utimes[f]}, {"angle", e.angles[f]}, {"t", {e.t[f].x(), e.t[f].y()}}});
+  }
+  j["cameras"] = Json::array();
+  for (const PlanarCamera& c : e.cameras) {
+    Json cj;
+    cj["id"] = c.id;
+    cj["P"] = Json::array();
+    for (int r = 0; r < 2; ++r) cj["P"].push_back({c.P(r, 0), c.P(r, 1), c.P(r, 2), c.P(r, 3)});
+    cj["rho"] = c.rho;
+    cj["points"] = Json::object();
+    for (const auto& [id, s] : c.points) cj["points"][id] = {s.x(), s.y(), s.z()};
+    j["cameras"].push_back(cj);
+  }
+  j["rms_px"] = e.rms_px;
+  j["rms_closed_form_px"] = e.rms_closed_form_px;
+  j["singular_values"] = e.singular_values;
+  j["trig_conditioning"] = e.trig_conditioning;
+  j["dropped_points"] = e.dropped_points;
+  j["solve_time_ms"] = zero_times ? 0.0 : e.solve_time_ms;
+  return j.dump(1) + "\n";
+}
+
+}  // namespace rigrecon::reconstruct

@@ -1,0 +1,156 @@
+// The reconstruction service's logic (DESIGN §1), as a library class that tests drive directly and that
+// services/reconstruct/main.cc runs live (LCM) or on a log (replay).
+//
+//   ingest   TAGS_<cam> through bus::MessageRouter (SafeDecode, TagFrameValidator: configured cameras only)
+//   sync     sync::FrameSynchronizer (clock offsets, interpolation within the tolerance, bounded buffers)
+//   window   the last keyframe_history synchronised frames; every S of them a window of F keyframes spread in
+//            image motion (keyframes.h, MATH C.1) is solved
+//   solve    PlanarSolver on the object's tags (points missing in any window frame dropped, per camera);
+//            RefplaneSolver when a reference tag is configured (at most once per refplane_period_us)
+//   continue every OK window aligned to the accumulated rig estimate and merged (continuity.h); every
+//            synchronised frame's pose estimated from the accumulated cameras -> one continuous trajectory
+//   publish  planar_motion_t per window, refplane_t per refplane solve, reconstruct_status_t every
+//            status_period_us (message time in replay). A status other than OK is published, not hidden.
+//
+// Time: the injected clock gives "now" (live: the system clock; replay: the log's event times), and every
+// other time comes from message utimes, so a replay is deterministic. With `deterministic` set, the fields
+// measured on the wall clock (solve times) are published as 0 so that two replays are byte-identical; they
+// are still measured and available through stats().
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bus/bus.h"
+#include "bus/router.h"
+#include "bus/tag_frame_validator.h"
+#include "common/percentiles.h"
+#include "config/rig_config.h"
+#include "reconstruct/continuity.h"
+#include "reconstruct/solvers.h"
+#include "rigrecon/planar_motion_t.hpp"
+#include "rigrecon/reconstruct_status_t.hpp"
+#include "rigrecon/refplane_t.hpp"
+#include "rigrecon/tag_frame_t.hpp"
+#include "sync/frame_synchronizer.h"
+
+namespace rigrecon::reconstruct {
+
+struct ReconstructorOptions {
+  bool deterministic = false;            // publish wall-clock durations as 0 (replay)
+  int64_t status_period_us = 1'000'000;  // µs between reconstruct_status_t
+  int64_t refplane_period_us = 1'000'000;// µs, minimum time between two reference-plane solves
+  double keyframe_min_coverage = 0.8;    // keyframes.h
+  int refplane_max_object_frames = 6;    // object points of at most this many window frames in a refplane solve
+  double merge_max_camera_rel = 0.3;     // a window whose aligned cameras differ more (relative) is not merged
+  int merge_min_windows_for_gate = 3;    // ... once this many windows are merged
+  int64_t sync_max_delay_us = -1;        // FrameSynchronizer max_delay_us (< 0: tolerance + period)
+  int64_t backwards_tolerance_us = 200'000;  // validator: how late (out of order) a frame may arrive
+  int64_t max_trajectory_frames = 0;     // 0 = keep the whole trajectory (about 50 B per synchronised frame)
+  void Check() const;                    // throws InputError
+};
+
+// Receives the results; the live service publishes them on LCM, replay writes them to a log.
+class ResultSink {
+ public:
+  virtual ~ResultSink() = default;
+  virtual void OnPlanar(const planar_motion_t& msg) = 0;
+  virtual void OnRefplane(const refplane_t& msg) = 0;
+  virtual void OnStatus(const reconstruct_status_t& msg) = 0;
+};
+
+struct ReconstructorStats {
+  int64_t synced_frames = 0;
+  int64_t windows = 0;            // planar solves
+  int64_t windows_ok = 0;
+  int64_t windows_merged = 0;
+  int64_t windows_not_aligned = 0;
+  int64_t refplane_solves = 0;
+  int64_t refplane_ok = 0;
+  std::vector<double> solve_ms;   // wall clock, planar (+ refplane when solved) per window, in order
+  RecentSamples latency_ms{4096}; // clock() at publish - newest exposure of the window
+};
+
+class Reconstructor {
+ public:
+  // `refplane` may be null (then no reference-plane solves). `clock` gives now in µs. Sink and solvers must
+  // outlive the Reconstructor. Throws InputError for a bad configuration.
+  Reconstructor(const config::RigConfig& rig, ReconstructorOptions options, PlanarSolver* planar,
+                RefplaneSolver* refplane, ResultSink* sink, std::function<int64_t()> clock);
+
+  // Subscribes this reconstructor's TAGS_ handler (with the validator) on `router`; the router's reject
+  // counters are reported in the status messages.
+  void Attach(bus::MessageRouter* router);
+  // Live: subscribes through the bus (LCM + the same validated path); the bus's counters are reported.
+  void Attach(bus::Bus* bus);
+
+  // The handler (Attach wires it); `frame` already validated.
+  void OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo& info);
+  // Publishes the status when due. Call after every message and at least every 100 ms when live.
+  void Tick();
+  // End of input: flushes the synchroniser, solves a last window if frames are pending, publishes a final
+  // status with state "stopping".
+  void Finish();
+
+  // The accumulated rig estimate and the whole trajectory in the rigrecon.planar_result/1 layout.
+  PlanarEstimate RigEstimate() const;
+  const RigModel& rig_model() const { return rig_; }
+  const std::vector<FramePose>& trajectory() const { return trajectory_; }
+  const ReconstructorStats& stats() const { return stats_; }
+  const sync::FrameSynchronizer& synchronizer() const { return sync_; }
+  std::string state() const;
+  reconstruct_status_t MakeStatus(const std::string& state);
+  std::optional<PlanarEstimate> last_window() const { return last_window_; }
+
+ private:
+  void OnSynced(sync::SyncedFrame frame);
+  void SolveWindow();
+  void SolveRefplane(const std::vector<int>& keyframes);
+  void UpdateTrajectory();
+  planar_motion_t ToMessage(const PlanarEstimate& e, double spread, double latency_ms, double solve_ms);
+  int64_t Now() const { return clock_ ? clock_() : 0; }
+
+  config::RigConfig rig_cfg_;
+  ReconstructorOptions options_;
+  PlanarSolver* planar_;
+  RefplaneSolver* refplane_;
+  ResultSink* sink_;
+  std::function<int64_t()> clock_;
+  bus::ChannelNames names_;
+  std::unique_ptr<bus::TagFrameValidator> validator_;
+  bus::MessageRouter* router_ = nullptr;
+  sync::FrameSynchronizer sync_;
+  std::vector<std::string> camera_ids_;
+  std::set<int> object_tags_, static_tags_;
+  std::map<std::string, std::pair<int, int>> image_size_;  // per camera, newest
+  std::vector<int64_t> frames_accepted_, last_frame_utime_;
+  std::deque<sync::SyncedFrame> history_;
+  int since_solve_ = 0;
+  RigModel rig_;
+  std::vector<FramePose> trajectory_;
+  int64_t trajectory_until_ = 0;     // rig utime of the newest frame with a pose
+  double traj_sq_sum_ = 0;
+  int64_t traj_obs_ = 0;
+  std::optional<PlanarEstimate> last_window_;
+  std::optional<PlanarEstimate> last_ok_window_;
+  std::string last_planar_status_ = "";
+  std::string last_refplane_status_ = "";
+  std::string last_missing_cameras_;
+  int64_t planar_seq_ = 0, refplane_seq_ = 0, status_seq_ = 0;
+  int64_t next_status_utime_ = 0;
+  int64_t last_refplane_utime_ = 0;
+  RecentSamples solve_ms_{64}, latency_ms_{64};
+  ReconstructorStats stats_;
+  bool finished_ = false;
+};
+
+// rigrecon.planar_result/1 JSON text (docs/formats.md); with `zero_times` the wall-clock solve time is 0.
+std::string PlanarResultJson(const PlanarEstimate& e, bool zero_times);
+
+}  // namespace rigrecon::reconstruct

@@ -1,0 +1,93 @@
+// The solver seam of the reconstruction service: what the service needs from the planar solver (lib/planar,
+// Angst & Pollefeys) and the reference-plane solver (lib/refplane, Rother & Carlsson), as plain values. The
+// service code only sees these interfaces, so tests can drive it with a fake and the real libraries are
+// plugged in through small adapters (real_solvers.h).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "io/observations.h"
+
+namespace rigrecon::reconstruct {
+
+// One static affine camera of a planar solution (MATH.md A.7-A.8).
+struct PlanarCamera {
+  std::string id;
+  Eigen::Matrix<double, 2, 4> P = Eigen::Matrix<double, 2, 4>::Zero();  // px <- rig frame: x = P (X, 1)
+  double rho = 0;                                   // px per rig unit
+  std::map<std::string, Eigen::Vector3d> points;    // object frame: the points this camera tracks
+};
+
+// A planar solution in the rigrecon.planar_result/1 layout. Motion (MATH A.0):
+// X_rig(f) = R(axis, angle[f]) s_object + plane_basis t[f].
+struct PlanarEstimate {
+  int status = 0;                  // rigrecon::planar::Status as integer, 0 = OK
+  std::string status_name = "OK";
+  std::string message;
+  std::vector<std::string> ambiguities;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  Eigen::Matrix<double, 3, 2> plane_basis = (Eigen::Matrix<double, 3, 2>() << 1, 0, 0, 1, 0, 0).finished();
+  std::vector<int64_t> utimes;     // µs, one per frame
+  std::vector<double> angles;      // rad
+  std::vector<Eigen::Vector2d> t;  // rig units, in plane_basis
+  std::vector<PlanarCamera> cameras;
+  double rms_px = 0;
+  double rms_closed_form_px = 0;
+  std::vector<double> singular_values;
+  double trig_conditioning = 0;    // MATH A.2 / C.1
+  std::vector<std::string> dropped_points;
+  double solve_time_ms = 0;        // wall clock
+
+  bool ok() const { return status == 0; }
+  const PlanarCamera* FindCamera(const std::string& id) const;
+};
+
+struct PlanarSolveOptions {
+  bool refine = true;  // nonlinear least squares after the closed form (MATH C.1: refine by default)
+};
+
+class PlanarSolver {
+ public:
+  virtual ~PlanarSolver() = default;
+  // `obs`: one frame per (window frame, camera), utime = the reference time. Points missing in some frame of
+  // a camera are already removed. Never throws for degenerate data: returns a status.
+  virtual PlanarEstimate Solve(const io::Observations& obs, const PlanarSolveOptions& options) = 0;
+};
+
+struct RefplaneView {
+  std::string camera;
+  int64_t utime = 0;
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 3, 4> P = Eigen::Matrix<double, 3, 4>::Zero();
+};
+
+// A reference-plane solution in the rigrecon.refplane_result/1 layout.
+struct RefplaneEstimate {
+  int status = 0;
+  std::string status_name = "OK";
+  std::string message;
+  std::string frame_kind = "projective";
+  std::map<std::string, Eigen::Vector3d> points;
+  std::vector<RefplaneView> views;
+  double singular_value_ratio = 0;
+  double rms_px = 0;
+  std::vector<std::string> excluded_points;
+  double solve_time_ms = 0;
+
+  bool ok() const { return status == 0; }
+};
+
+class RefplaneSolver {
+ public:
+  virtual ~RefplaneSolver() = default;
+  // `obs`: one frame per view; `reference`: the 4 reference point ids. Never throws for degenerate data.
+  virtual RefplaneEstimate Solve(const io::Observations& obs, const std::vector<std::string>& reference) = 0;
+};
+
+}  // namespace rigrecon::reconstruct

@@ -9,3 +9,4 @@ rigrecon_add_library(reconstruct_testing
   DEPS rigrecon::reconstruct rigrecon::io rigrecon::config rigrecon::lcmtypes LCM::lcm Eigen3::Eigen)
 
 rigrecon_add_test(reconstruct_continuity_test SOURCES continuity_test.cc DEPS rigrecon::reconstruct_testing)
+rigrecon_add_test(reconstructor_test SOURCES reconstructor_test.cc DEPS rigrecon::reconstruct_testing)

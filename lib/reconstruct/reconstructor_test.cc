@@ -1,0 +1,355 @@
+// The reconstruction pipeline driven in-process with an oracle planar solver (exact answers in a random gauge
+// per window): continuity in one rig frame, determinism, and the faults of issue 6 with numbers: a camera
+// daemon stopping and restarting with seq 0, 10 % random drops, clock offsets of 1-3 frame periods, and
+// garbage, truncated and oversized datagrams on TAGS_ channels.
+#include "reconstruct/reconstructor.h"
+
+#include <sys/resource.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iterator>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "reconstruct/service.h"
+#include "reconstruct/testing/synthetic_rig.h"
+
+namespace rigrecon::reconstruct {
+namespace {
+
+using testing::OracleSolver;
+using testing::SceneOptions;
+using testing::SyntheticRig;
+
+std::vector<Event> ToEvents(const std::vector<testing::LogEvent>& in) {
+  std::vector<Event> out;
+  for (const auto& e : in) out.push_back({e.timestamp, e.channel, e.data});
+  return out;
+}
+
+struct Run {
+  MemorySink sink;
+  PlanarEstimate estimate;
+  ReconstructorStats stats;
+  std::vector<std::pair<std::string, int64_t>> rejects;
+};
+
+std::unique_ptr<Run> RunPipeline(const SyntheticRig& rig, const config::RigConfig& cfg, const std::vector<Event>& events,
+                                 ReconstructorOptions opt = {}) {
+  auto run = std::make_unique<Run>();
+  OracleSolver oracle(&rig);
+  int64_t now = 0;
+  bus::MessageRouter router;
+  opt.deterministic = true;
+  Reconstructor rec(cfg, opt, &oracle, nullptr, &run->sink, [&now] { return now; });
+  rec.Attach(&router);
+  ReplayEvents(events, &router, &rec, &now);
+  run->estimate = rec.RigEstimate();
+  run->stats = rec.stats();
+  run->rejects = router.counters().Snapshot(false);
+  return run;
+}
+
+RigModel TruthModel(const SyntheticRig& rig) {
+  RigModel m;
+  for (int k = 0; k < rig.options().num_cameras; ++k) {
+    PlanarCamera c;
+    c.id = rig.CameraId(k);
+    c.P = rig.P(k);
+    c.rho = rig.P(k).row(0).leftCols<3>().norm();
+    c.points = rig.object_points();
+    m.cameras[c.id] = c;
+  }
+  m.windows_merged = 1;
+  return m;
+}
+
+struct TrajectoryError {
+  double max_angle = 0;   // rad
+  double max_t = 0;       // m
+  double camera_rel = 0;  // after alignment
+  std::size_t frames = 0;
+};
+
+// Aligns the estimate (cameras, points, trajectory) to the truth with one gauge transform (A.9) and measures.
+TrajectoryError Score(const SyntheticRig& rig, const PlanarEstimate& est) {
+  TrajectoryError err;
+  const RigAlignment al = AlignToRig(est, TruthModel(rig));
+  EXPECT_TRUE(al.ok) << al.message;
+  if (!al.ok) return err;
+  err.camera_rel = al.camera_rel_error;
+  const PlanarEstimate a = ApplyAlignment(est, al);
+  for (std::size_t f = 0; f < a.utimes.size(); ++f) {
+    err.max_angle = std::max(err.max_angle, std::abs(std::remainder(a.angles[f] - rig.Angle(a.utimes[f]), 2 * M_PI)));
+    err.max_t = std::max(err.max_t, (a.t[f] - rig.Translation(a.utimes[f])).norm());
+  }
+  err.frames = a.utimes.size();
+  return err;
+}
+
+// The published windows, expressed with the gauge that maps the final estimate to the truth.
+TrajectoryError ScoreWindows(const SyntheticRig& rig, const PlanarEstimate& est, const std::vector<planar_motion_t>& msgs) {
+  TrajectoryError err;
+  const RigAlignment al = AlignToRig(est, TruthModel(rig));
+  for (const auto& m : msgs) {
+    if (m.status != 0) continue;
+    PlanarEstimate w = est;
+    w.utimes = m.frame_utimes;
+    w.angles = m.angle;
+    w.t.clear();
+    for (const auto& t : m.t) w.t.emplace_back(t[0], t[1]);
+    const PlanarEstimate a = ApplyAlignment(w, al);
+    for (std::size_t f = 0; f < a.utimes.size(); ++f) {
+      err.max_angle = std::max(err.max_angle, std::abs(std::remainder(a.angles[f] - rig.Angle(a.utimes[f]), 2 * M_PI)));
+      err.max_t = std::max(err.max_t, (a.t[f] - rig.Translation(a.utimes[f])).norm());
+    }
+    err.frames += a.utimes.size();
+  }
+  return err;
+}
+
+TEST(Reconstructor, NoiseFreeRunIsContinuousInOneRigFrame) {
+  SceneOptions so;
+  so.duration_s = 10;
+  SyntheticRig rig(so);
+  const auto run = RunPipeline(rig, rig.Config(30, 10), ToEvents(rig.Events()));
+  ASSERT_EQ(run->estimate.status_name, "OK");
+  // 10 s at 30 Hz: ~299 synchronised frames; windows from frame 30 on, every 10.
+  EXPECT_GE(run->stats.synced_frames, 295);
+  EXPECT_GE(run->stats.windows, 26);
+  EXPECT_EQ(run->stats.windows_ok, run->stats.windows);
+  EXPECT_EQ(run->stats.windows_merged, run->stats.windows);
+  const TrajectoryError e = Score(rig, run->estimate);
+  // Linear interpolation of the tracks between exposures (cameras are not triggered) is the only error left.
+  EXPECT_LT(e.camera_rel, 1e-9);
+  EXPECT_LT(e.max_angle, 2e-3);
+  EXPECT_LT(e.max_t, 1e-3);
+  EXPECT_GE(e.frames, static_cast<std::size_t>(run->stats.synced_frames - 2));  // every frame has a pose
+  EXPECT_LT(run->estimate.rms_px, 0.05);
+  // Every published window, each solved in another random gauge, lies on the same trajectory.
+  const TrajectoryError w = ScoreWindows(rig, run->estimate, run->sink.planar);
+  EXPECT_LT(w.max_angle, 1e-9);
+  EXPECT_LT(w.max_t, 1e-9);
+  EXPECT_GE(w.frames, 26u * 30u);
+  // Status at 1 Hz of message time: about 10, the last one "stopping".
+  EXPECT_GE(run->sink.status.size(), 9u);
+  EXPECT_LE(run->sink.status.size(), 12u);
+  EXPECT_EQ(run->sink.status.back().state, "stopping");
+  EXPECT_EQ(run->sink.status[run->sink.status.size() - 2].state, "running");
+  for (const auto& m : run->sink.planar) {
+    EXPECT_EQ(m.num_frames, 30);
+    EXPECT_EQ(m.num_cameras, 4);
+    EXPECT_GT(m.angle_spread, 0.2);
+    EXPECT_GE(m.latency_ms, 0);
+  }
+}
+
+std::string ReadBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(Reconstructor, ReplayIsByteIdentical) {
+  SceneOptions so;
+  so.duration_s = 6;
+  so.noise_px = 0.3;
+  so.drop_probability = 0.05;
+  SyntheticRig rig(so);
+  const std::string dir = ::testing::TempDir();
+  testing::WriteLog(dir + "/det_in.lcm", rig.Events());
+  config::RigConfig cfg = rig.Config(30, 10);
+  std::string out[2], json[2];
+  for (int i = 0; i < 2; ++i) {
+    OracleSolver oracle(&rig);
+    ReplayOptions ro;
+    ro.log_path = dir + "/det_in.lcm";
+    ro.out_log = dir + "/det_out" + std::to_string(i) + ".lcm";
+    ro.out_json = dir + "/det_out" + std::to_string(i) + ".json";
+    const ReplaySummary s = RunReplay(cfg, ro, &oracle, nullptr);
+    EXPECT_GT(s.planar, 10);
+    EXPECT_GT(s.status, 4);
+    out[i] = ReadBytes(ro.out_log);
+    json[i] = ReadBytes(ro.out_json);
+  }
+  EXPECT_GT(out[0].size(), 10000u);
+  EXPECT_TRUE(out[0] == out[1]);
+  EXPECT_TRUE(json[0] == json[1]);
+  EXPECT_NE(json[0].find("\"format\": \"rigrecon.planar_result/1\""), std::string::npos);
+}
+
+TEST(Reconstructor, CameraRestartDegradesThenRecoversWithinOneWindow) {
+  SceneOptions so;
+  so.duration_s = 14;
+  so.outages = {{2, 4.0, 6.0}};  // cam2's daemon is down for 2 s, then restarts with seq 0
+  SyntheticRig rig(so);
+  const int F = 30, S = 10;
+  const auto run = RunPipeline(rig, rig.Config(F, S), ToEvents(rig.Events()));
+  const int64_t t_down = so.start_utime + 4'000'000, t_up = so.start_utime + 6'000'000;
+  // Results continue while cam2 is away: windows solved with 3 cameras, all OK.
+  int during = 0, during_ok = 0;
+  int64_t recovered = 0;
+  for (const auto& m : run->sink.planar) {
+    const bool cam2_missing = m.message.find("cam2") != std::string::npos;
+    if (m.utime > t_down + 200'000 && m.utime < t_up) {
+      ++during;
+      during_ok += m.status == 0;
+      EXPECT_TRUE(cam2_missing) << m.message;
+    }
+    if (m.utime > t_up && !cam2_missing && recovered == 0) recovered = m.utime;
+  }
+  EXPECT_GE(during, 5);
+  EXPECT_EQ(during_ok, during);
+  // Recovery: cam2 back in the windows within one window (F frames) plus one step after the restart.
+  ASSERT_GT(recovered, 0);
+  const double recovery_s = static_cast<double>(recovered - t_up) * 1e-6;
+  EXPECT_LE(recovery_s, (F + S) / 30.0 + 0.1) << recovery_s;
+  std::printf("outage: %d windows during it (%d OK); cam2 back in the windows %.3f s after the restart\n", during,
+              during_ok, recovery_s);
+  // Status: degraded during the outage, running again afterwards.
+  bool degraded_seen = false, running_after = false;
+  for (const auto& s : run->sink.status) {
+    if (s.utime > t_down + 500'000 && s.utime < t_up) degraded_seen |= s.state == "degraded";
+    if (s.utime > t_up + static_cast<int64_t>(((F + S) / 30.0 + 1.0) * 1e6) && s.state != "stopping") {
+      running_after = true;
+      EXPECT_EQ(s.state, "running") << s.utime;
+    }
+  }
+  EXPECT_TRUE(degraded_seen);
+  EXPECT_TRUE(running_after);
+  const TrajectoryError e = Score(rig, run->estimate);
+  EXPECT_LT(e.max_angle, 2e-3);
+  EXPECT_LT(e.max_t, 1e-3);
+  EXPECT_EQ(run->estimate.cameras.size(), 4u);
+}
+
+TEST(Reconstructor, TenPercentDroppedFrames) {
+  SceneOptions so;
+  so.duration_s = 10;
+  so.drop_probability = 0.10;
+  so.seed = 7;
+  SyntheticRig rig(so);
+  const auto run = RunPipeline(rig, rig.Config(30, 10), ToEvents(rig.Events()));
+  EXPECT_GE(run->stats.windows, 20);
+  EXPECT_EQ(run->stats.windows_ok, run->stats.windows);
+  const TrajectoryError e = Score(rig, run->estimate);
+  EXPECT_LT(e.max_angle, 5e-3);
+  EXPECT_LT(e.max_t, 3e-3);
+  EXPECT_GE(e.frames, 270u);  // poses for ~90 % of the 299 grid times at least
+  std::printf("10%% drops: %ld windows OK of %ld, %zu poses, max angle error %.2e rad, max t error %.2e m\n",
+              static_cast<long>(run->stats.windows_ok), static_cast<long>(run->stats.windows), e.frames, e.max_angle,
+              e.max_t);
+}
+
+TEST(Reconstructor, ClockOffsetsAreRecoveredWhenConfigured) {
+  SceneOptions so;
+  so.duration_s = 8;
+  so.clock_offset_us = {33'333, -66'667, 100'000, 50'000};  // 1-3 frame periods
+  SyntheticRig rig(so);
+  const auto events = ToEvents(rig.Events());
+  const auto good = RunPipeline(rig, rig.Config(30, 10, /*configure_offsets=*/true), events);
+  const auto bad = RunPipeline(rig, rig.Config(30, 10, /*configure_offsets=*/false), events);
+  const TrajectoryError eg = Score(rig, good->estimate);
+  EXPECT_LT(eg.max_angle, 2e-3);
+  EXPECT_LT(good->estimate.rms_px, 0.05);
+  // Unconfigured, the cameras see the object at different times: the poses no longer fit all cameras.
+  EXPECT_GT(bad->estimate.rms_px, 20 * good->estimate.rms_px);
+  EXPECT_GT(bad->estimate.rms_px, 0.5);
+  std::printf("clock offsets: trajectory RMS %.4f px configured, %.3f px unconfigured; max angle error %.2e rad\n",
+              good->estimate.rms_px, bad->estimate.rms_px, eg.max_angle);
+}
+
+TEST(Reconstructor, GarbageOnTagsChannelsIsRejectedAndCounted) {
+  SceneOptions so;
+  so.duration_s = 6;
+  SyntheticRig rig(so);
+  const auto clean_events = ToEvents(rig.Events());
+  std::vector<Event> dirty;
+  std::mt19937 rng(3);
+  int garbage = 0, truncated = 0, oversized = 0, bomb = 0, unknown = 0, mismatch = 0;
+  for (std::size_t i = 0; i < clean_events.size(); ++i) {
+    dirty.push_back(clean_events[i]);
+    if (i % 5 != 0) continue;
+    Event e = clean_events[i];
+    switch ((i / 5) % 5) {
+      case 0: {  // random bytes
+        e.data.resize(8 + rng() % 300);
+        for (auto& b : e.data) b = static_cast<uint8_t>(rng());
+        ++garbage;
+        break;
+      }
+      case 1:  // a valid message cut short
+        e.data.resize(e.data.size() / 2);
+        ++truncated;
+        break;
+      case 2:  // 2 MB
+        e.data.resize(2 << 20, 0xAB);
+        ++oversized;
+        break;
+      case 3: {  // fingerprint of tag_frame_t, utime, seq, then camera_id declaring a 2e9-byte string
+        e.data.assign(30, 0);
+        const uint64_t hash = static_cast<uint64_t>(tag_frame_t::getHash());
+        for (int b = 0; b < 8; ++b) e.data[static_cast<std::size_t>(b)] = static_cast<uint8_t>(hash >> (56 - 8 * b));
+        e.data[9] = 0x06;  // utime
+        e.data[24] = 0x77;  // string length 0x77359400 = 2e9 (big-endian int32)
+        e.data[25] = 0x35;
+        e.data[26] = 0x94;
+        e.data[27] = 0x00;
+        ++bomb;
+        break;
+      }
+      case 4: {  // a well-formed frame of an unconfigured camera, or on another camera's channel
+        tag_frame_t f;
+        f.decode(e.data.data(), 0, static_cast<int>(e.data.size()));
+        if ((i / 25) % 2 == 0) {
+          f.camera_id = "cam9";
+          e.channel = "TAGS_cam9";
+          ++unknown;
+        } else {
+          e.channel = f.camera_id == "cam0" ? "TAGS_cam1" : "TAGS_cam0";
+          ++mismatch;
+        }
+        e.data.resize(static_cast<std::size_t>(f.getEncodedSize()));
+        f.encode(e.data.data(), 0, static_cast<int>(e.data.size()));
+        break;
+      }
+    }
+    dirty.push_back(std::move(e));
+  }
+  rusage before{};
+  getrusage(RUSAGE_SELF, &before);
+  const auto clean = RunPipeline(rig, rig.Config(30, 10), clean_events);
+  const auto run = RunPipeline(rig, rig.Config(30, 10), dirty);
+  rusage after{};
+  getrusage(RUSAGE_SELF, &after);
+  std::map<std::string, int64_t> rejects(run->rejects.begin(), run->rejects.end());
+  int64_t total = 0;
+  for (const auto& [name, n] : rejects) total += n;
+  EXPECT_EQ(total, garbage + truncated + oversized + bomb + unknown + mismatch);
+  EXPECT_EQ(rejects["too_large"], oversized);
+  for (const auto& [name, n] : rejects) std::printf("  %s: %ld\n", name.c_str(), static_cast<long>(n));
+  EXPECT_EQ(rejects["unknown_camera"], unknown);
+  EXPECT_EQ(rejects["channel_mismatch"], mismatch);
+  // Random bytes (8 or more) do not carry tag_frame_t's fingerprint.
+  EXPECT_EQ(rejects["wrong_type"], garbage);
+  // A valid message cut in half and the length bomb: a declared length beyond the datagram.
+  EXPECT_EQ(rejects["length_over_buffer"] + rejects["length_over_cap"], truncated + bomb);
+  // The status message carries the same counts.
+  const auto& last = run->sink.status.back();
+  int64_t in_status = 0;
+  for (std::size_t i = 0; i < last.reject_reasons.size(); ++i) in_status += last.reject_counts[i];
+  EXPECT_EQ(in_status, total);
+  // The results are those of the clean stream.
+  ASSERT_EQ(run->sink.planar.size(), clean->sink.planar.size());
+  EXPECT_EQ(run->estimate.utimes, clean->estimate.utimes);
+  EXPECT_EQ(run->estimate.angles, clean->estimate.angles);
+  // Bounded memory: the 2e9-length string and the 2 MB datagrams allocated nothing lasting.
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 100 * 1024);  // KiB
+  std::printf("rejected: garbage %d truncated %d oversized %d bomb %d unknown %d mismatch %d; maxrss +%ld KiB\n",
+              garbage, truncated, oversized, bomb, unknown, mismatch, after.ru_maxrss - before.ru_maxrss);
+}
+
+}  // namespace
+}  // namespace rigrecon::reconstruct

@@ -3,6 +3,18 @@ rigrecon_add_library(reconstruct
   DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes Eigen3::Eigen
        nlohmann_json::nlohmann_json)
 
+# The real solvers, when their libraries are in the tree (they are added after this folder, so test the sources).
+rigrecon_add_library(reconstruct_solvers SOURCES real_solvers.cc DEPS rigrecon::reconstruct)
+foreach(solver planar refplane)
+  string(TOUPPER ${solver} upper)
+  if(EXISTS "${PROJECT_SOURCE_DIR}/lib/${solver}/CMakeLists.txt")
+    target_link_libraries(rigrecon_reconstruct_solvers PUBLIC rigrecon::${solver})
+    target_compile_definitions(rigrecon_reconstruct_solvers PRIVATE RIGRECON_HAVE_${upper}=1)
+  else()
+    target_compile_definitions(rigrecon_reconstruct_solvers PRIVATE RIGRECON_HAVE_${upper}=0)
+  endif()
+endforeach()
+
 # Test support: ground-truth scene, tag_frame_t streams and logs, an oracle planar solver.
 rigrecon_add_library(reconstruct_testing
   SOURCES testing/synthetic_rig.cc

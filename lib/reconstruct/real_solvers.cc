@@ -1,0 +1,157 @@
+// The real solvers behind the solvers.h seam: lib/planar (Angst & Pollefeys) and lib/refplane (Rother &
+// Carlsson). Each adapter only converts layouts; the solvers' statuses, diagnostics and timings are passed on.
+// Built with RIGRECON_HAVE_PLANAR / RIGRECON_HAVE_REFPLANE when those libraries are in the tree; without them
+// the service reports status SOLVER_UNAVAILABLE for every window instead of inventing results.
+#include <algorithm>
+#include <set>
+
+#include "reconstruct/service.h"
+
+#if RIGRECON_HAVE_PLANAR
+#include "planar/planar_solver.h"
+#endif
+#if RIGRECON_HAVE_REFPLANE
+#include "refplane/refplane_solver.h"
+#endif
+
+namespace rigrecon::reconstruct {
+namespace {
+
+#if RIGRECON_HAVE_PLANAR
+class AngstPollefeysSolver : public PlanarSolver {
+ public:
+  AngstPollefeysSolver() { options_.Check(); }
+
+  PlanarEstimate Solve(const io::Observations& obs, const PlanarSolveOptions&) override {
+    // Layout: W^k is F x 2N_k, row f = frame utimes[f], column 2n + r = image row r of point n (MATH A.0).
+    planar::PlanarMotionProblem problem;
+    std::set<int64_t> times;
+    for (const auto& f : obs.frames) times.insert(f.utime);
+    problem.utimes.assign(times.begin(), times.end());
+    for (const auto& cam : obs.cameras) {
+      planar::PlanarCameraObservations c;
+      c.id = cam.id;
+      std::set<std::string> ids;
+      for (const auto& f : obs.frames) {
+        if (f.camera != cam.id) continue;
+        for (const auto& [id, x] : f.points) ids.insert(id);
+      }
+      c.point_ids.assign(ids.begin(), ids.end());
+      c.W = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(problem.utimes.size()),
+                                      2 * static_cast<Eigen::Index>(c.point_ids.size()),
+                                      std::numeric_limits<double>::quiet_NaN());
+      for (const auto& f : obs.frames) {
+        if (f.camera != cam.id) continue;
+        const auto row = std::lower_bound(problem.utimes.begin(), problem.utimes.end(), f.utime) - problem.utimes.begin();
+        for (std::size_t n = 0; n < c.point_ids.size(); ++n) {
+          auto it = f.points.find(c.point_ids[n]);
+          if (it == f.points.end()) continue;
+          c.W(row, 2 * static_cast<Eigen::Index>(n)) = it->second.x();
+          c.W(row, 2 * static_cast<Eigen::Index>(n) + 1) = it->second.y();
+        }
+      }
+      problem.cameras.push_back(std::move(c));
+    }
+    planar::PlanarMotionSolution sol;
+    planar::PlanarMotionSummary sum;
+    planar::SolvePlanarMotion(problem, options_, &sol, &sum);
+    PlanarEstimate e;
+    e.status = static_cast<int>(sum.status);
+    e.status_name = planar::StatusName(sum.status);
+    e.message = sum.message;
+    for (const auto& a : sum.ambiguities) {
+      e.ambiguities.push_back(std::string(planar::AmbiguityName(a.kind)) + (a.camera_id.empty() ? "" : ":" + a.camera_id));
+    }
+    e.singular_values = sum.singular_values;
+    e.trig_conditioning = sum.trig_conditioning;
+    e.rms_px = sum.rms_px;
+    e.rms_closed_form_px = sum.rms_px;  // lib/planar has no refinement (yet): the published RMS is the closed form's
+    e.solve_time_ms = sum.total_ms;
+    if (!sum.IsOk()) return e;
+    e.axis = sol.axis;
+    e.plane_basis = sol.plane_basis;
+    e.utimes = sol.utimes;
+    for (Eigen::Index f = 0; f < sol.angle.size(); ++f) {
+      e.angles.push_back(sol.angle(f));
+      e.t.emplace_back(sol.t.col(f));
+    }
+    for (const auto& c : sol.cameras) {
+      PlanarCamera pc;
+      pc.id = c.id;
+      pc.P = c.P;
+      pc.rho = c.rho;
+      for (std::size_t n = 0; n < c.point_ids.size(); ++n) pc.points[c.point_ids[n]] = c.points.col(static_cast<Eigen::Index>(n));
+      e.cameras.push_back(std::move(pc));
+    }
+    return e;
+  }
+
+ private:
+  planar::PlanarMotionOptions options_;
+};
+#else
+class UnavailablePlanarSolver : public PlanarSolver {
+ public:
+  PlanarEstimate Solve(const io::Observations&, const PlanarSolveOptions&) override {
+    PlanarEstimate e;
+    e.status = -2;
+    e.status_name = "SOLVER_UNAVAILABLE";
+    e.message = "this build has no lib/planar";
+    return e;
+  }
+};
+#endif
+
+#if RIGRECON_HAVE_REFPLANE
+class RotherCarlssonSolver : public RefplaneSolver {
+ public:
+  RefplaneEstimate Solve(const io::Observations& obs, const std::vector<std::string>& reference) override {
+    std::vector<refplane::View> views;
+    for (const auto& f : obs.frames) {
+      refplane::View v;
+      v.camera = f.camera;
+      v.utime = f.utime;
+      v.points = f.points;
+      views.push_back(std::move(v));
+    }
+    std::array<std::string, 4> ref;
+    for (std::size_t i = 0; i < 4 && i < reference.size(); ++i) ref[i] = reference[i];
+    const refplane::RefPlaneResult r = solver_.Solve(views, ref);
+    RefplaneEstimate e;
+    e.status = static_cast<int>(r.status);
+    e.status_name = r.status_name();
+    e.message = r.message;
+    e.frame_kind = refplane::FrameKindName(r.frame_kind);
+    e.points = r.points;
+    for (const auto& [id, x] : r.plane_points) e.points.emplace(id, x);  // (x, y, w): the finite representative
+    for (const auto& v : r.views) e.views.push_back({v.camera, v.utime, v.center, v.P});
+    e.singular_value_ratio = r.singular_value_ratio;
+    e.rms_px = r.rms_px;
+    e.excluded_points = r.excluded_points;
+    e.solve_time_ms = r.timings.total_ms;
+    return e;
+  }
+
+ private:
+  refplane::RefPlaneSolver solver_;
+};
+#endif
+
+}  // namespace
+
+SolverSet MakeSolvers(const config::RigConfig& rig) {
+  SolverSet s;
+#if RIGRECON_HAVE_PLANAR
+  s.planar = std::make_unique<AngstPollefeysSolver>();
+#else
+  s.planar = std::make_unique<UnavailablePlanarSolver>();
+#endif
+#if RIGRECON_HAVE_REFPLANE
+  if (rig.tags.reference_id) s.refplane = std::make_unique<RotherCarlssonSolver>();
+#else
+  (void)rig;
+#endif
+  return s;
+}
+
+}  // namespace rigrecon::reconstruct

@@ -22,3 +22,8 @@ rigrecon_add_library(reconstruct_testing
 
 rigrecon_add_test(reconstruct_continuity_test SOURCES continuity_test.cc DEPS rigrecon::reconstruct_testing)
 rigrecon_add_test(reconstructor_test SOURCES reconstructor_test.cc DEPS rigrecon::reconstruct_testing)
+if(RIGRECON_BUILD_TESTS)
+  add_executable(reconstruct_make_scene testing/make_scene.cc)
+  target_link_libraries(reconstruct_make_scene PRIVATE rigrecon::build_options rigrecon::reconstruct_testing CLI11::CLI11)
+  set_target_properties(reconstruct_make_scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/tests")
+endif()

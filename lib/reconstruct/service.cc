@@ -16,6 +16,11 @@
 
 namespace rigrecon::reconstruct {
 
+std::string RigChannelsPattern(const config::RigConfig& rig) {
+  return bus::RegexEscape(rig.lcm.channel_prefix) + "(TAGS_.*|CAPTURE_STATUS_.*|PLANAR_MOTION|REFPLANE|RECONSTRUCT_STATUS)" +
+         bus::RegexEscape(rig.lcm.channel_suffix);
+}
+
 LogSink::LogSink(const std::string& path, bus::ChannelNames names, const int64_t* clock, ResultSink* next)
     : log_(std::make_unique<lcm::LogFile>(path, "w")), names_(std::move(names)), clock_(clock), next_(next) {
   if (!log_->good()) throw InputError("cannot open '" + path + "' for writing an lcm-log");

@@ -16,6 +16,10 @@
 
 namespace rigrecon::reconstruct {
 
+// Regex (whole-name match, as LCM) of every channel of the rig: <prefix>(TAGS_.*|CAPTURE_STATUS_.*|
+// PLANAR_MOTION|REFPLANE|RECONSTRUCT_STATUS)<suffix>, prefix and suffix escaped.
+std::string RigChannelsPattern(const config::RigConfig& rig);
+
 // Keeps every result in memory (tests, replay summaries).
 class MemorySink : public ResultSink {
  public:

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
       "Live (default): LCM in, PLANAR_MOTION / REFPLANE / RECONSTRUCT_STATUS out, until SIGINT or SIGTERM.\n"
       "Replay: --replay LOG reads an lcm-log in-process (deterministic: two runs give identical output)."};
   std::string config_path, lcm_url, replay, out_log, out_json, log_level = "info";
-  bool wall_timing = false, require_ok = false;
+  bool wall_timing = false, require_ok = false, print_lcm = false;
   app.add_option("--config", config_path, "rig YAML (docs/formats.md)")->required()->check(CLI::ExistingFile);
   app.add_option("--lcm-url", lcm_url, "LCM URL (default: lcm.url of the rig YAML); live mode only");
   app.add_option("--replay", replay, "read this lcm-log in-process instead of listening")->check(CLI::ExistingFile);
@@ -28,10 +28,18 @@ int main(int argc, char** argv) {
                "replay: publish the measured solve times (otherwise 0, so that the output is deterministic)");
   app.add_flag("--require-ok", require_ok, "exit 1 if the final rig estimate is not OK");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
+  app.add_flag("--print-lcm", print_lcm,
+               "print the rig's LCM URL (url=...) and the regex of all its channels (channels=...) and exit "
+               "(used by tools/rigrecon-record and tools/rigrecon-replay)");
   CLI11_PARSE(app, argc, argv);
   try {
     rigrecon::SetLogLevel(log_level);
     const rigrecon::config::RigConfig rig = rigrecon::config::LoadRigConfig(config_path);
+    if (print_lcm) {
+      std::cout << "url=" << (lcm_url.empty() ? rig.lcm.url : lcm_url) << "\n"
+                << "channels=" << rigrecon::reconstruct::RigChannelsPattern(rig) << "\n";
+      return 0;
+    }
     rigrecon::reconstruct::SolverSet solvers = rigrecon::reconstruct::MakeSolvers(rig);
     if (!replay.empty()) {
       rigrecon::reconstruct::ReplayOptions ro;

@@ -1,0 +1,10 @@
+# rigrecon-reconstruct as a program: deterministic --replay through the CLI, and live over udpm with the
+# recorder and the player in a private network namespace.
+if(RIGRECON_BUILD_TESTS AND RIGRECON_BUILD_TOOLS)
+  rigrecon_add_script_test(reconstruct_replay_cli_test
+    COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/replay_cli_test.sh" $<TARGET_FILE:reconstruct_make_scene>
+            $<TARGET_FILE:rigrecon-reconstruct> LABELS unit TIMEOUT 120)
+  rigrecon_add_script_test(reconstruct_live_netns_test
+    COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/live_netns_test.sh" $<TARGET_FILE:reconstruct_make_scene>
+            $<TARGET_FILE:rigrecon-reconstruct> "${PROJECT_SOURCE_DIR}/tools" LABELS netns TIMEOUT 120)
+endif()

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Live service over udpm (ttl=0) inside a private network namespace: rigrecon-reconstruct listens, rigrecon-
+# record records the rig's channels with lcm-logger, rigrecon-replay plays a synthetic tags log at real
+# time; SIGTERM stops the service within a second with its JSON written; the log lcm-logger recorded replays
+# in-process.
+# usage: live_netns_test.sh MAKE_SCENE RIGRECON_RECONSTRUCT TOOLS_DIR
+set -euo pipefail
+source "$(dirname "$(readlink -f "$0")")/../netns/netns.sh"
+make_scene=$1 recon=$2 tools=$3
+export RIGRECON_BIN="$(dirname "$recon")"
+dir=$(mktemp -d)
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$dir"; }
+trap cleanup EXIT
+fail=0
+check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; }
+
+"$make_scene" --out "$dir" --duration 5 --lcm-url "$RIGRECON_UDPM_URL" --prefix LIVE_ >/dev/null
+"$recon" --config "$dir/rig.yaml" --out-json "$dir/live.json" --log-level warn & recon_pid=$!
+pids+=($recon_pid)
+"$tools/rigrecon-record" --config "$dir/rig.yaml" --force "$dir/recorded.lcm" & rec_pid=$!
+pids+=($rec_pid)
+sleep 0.5
+"$tools/rigrecon-replay" --config "$dir/rig.yaml" "$dir/tags.lcm"
+sleep 1.2   # at least one status period after the last frame
+t0=$(date +%s%N)
+kill -TERM $recon_pid
+set +e
+wait $recon_pid
+code=$?
+set -e
+stop_ms=$(( ($(date +%s%N) - t0) / 1000000 ))
+kill -INT $rec_pid
+wait $rec_pid || true
+check "service exits 0 on SIGTERM (code $code) within 1 s (${stop_ms} ms)" "[[ $code -eq 0 && $stop_ms -lt 1000 ]]"
+check "live JSON written" "grep -q '\"format\": \"rigrecon.planar_result/1\"' '$dir/live.json'"
+check "recorder saw the tags" "[[ \$(grep -a -c LIVE_TAGS_cam0 '$dir/recorded.lcm') -gt 100 ]]"
+check "recorder saw the results" \
+  "[[ \$(grep -a -c LIVE_PLANAR_MOTION '$dir/recorded.lcm') -gt 3 && \$(grep -a -c LIVE_RECONSTRUCT_STATUS '$dir/recorded.lcm') -gt 2 ]]"
+# lcm-logger's log works with --replay (it also holds our result channels, which the replay ignores).
+"$recon" --config "$dir/rig.yaml" --replay "$dir/recorded.lcm" --out-json "$dir/replayed.json" --log-level warn
+check "lcm-logger's log replays in-process" "grep -q '\"format\": \"rigrecon.planar_result/1\"' '$dir/replayed.json'"
+live_status=$(grep -m1 '"status"' "$dir/live.json")
+replay_status=$(grep -m1 '"status"' "$dir/replayed.json")
+check "same final status live and replayed ($live_status / $replay_status)" "[[ '$live_status' == '$replay_status' ]]"
+[[ $fail -eq 0 ]] && echo "all passed" || echo "some FAILED"
+exit $fail

@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""Prints the demo's table from demo-out/ and checks it against the documented bounds (README, "The demo").
+
+Inputs (written by tools/demo): eval_planar.json (rigrecon-eval planar --json), log_summary.json
+(rigrecon-logstat), topview stats (rigrecon-plot output in plot.json), planar_result.json.
+Writes summary.json. Exit status 0 = every bound met, 1 = a bound exceeded, 2 = missing input.
+"""
+import json
+import math
+import os
+import sys
+
+# Bounds of the default demo (near-affine rig, detector noise only). Documented in README.md.
+BOUNDS = {
+    "camera_direction_error_deg_max": 3.0,   # worst camera viewing direction vs truth
+    "angle_error_max_deg": 5.0,              # worst per-frame object rotation error after the gauge alignment
+    "trajectory_rel": 0.05,                  # RMS trajectory error / RMS spread of the true trajectory
+    "reprojection_rms_px": 3.0,              # planar solution's reprojection RMS
+    "latency_p99_ms": 100.0,                 # frame exposure -> result publish (service's own measurement)
+    "frames_dropped_frac": 0.02,             # TAGS frames lost on the bus (sequence gaps / expected)
+}
+
+
+def load(path):
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError) as e:
+        print(f"demo: cannot read {path}: {e}", file=sys.stderr)
+        return None
+
+
+def find(d, *names, default=None):
+    """First key of `names` found in dict d (recursively in sub-dicts)."""
+    if not isinstance(d, dict):
+        return default
+    for n in names:
+        if n in d:
+            return d[n]
+    for v in d.values():
+        if isinstance(v, dict):
+            r = find(v, *names, default=None)
+            if r is not None:
+                return r
+    return default
+
+
+def main():
+    out, preset = sys.argv[1], (sys.argv[2] if len(sys.argv) > 2 else "default")
+    ev = load(os.path.join(out, "eval_planar.json")) or {}
+    logs = load(os.path.join(out, "log_summary.json")) or {}
+    plot = load(os.path.join(out, "plot.json")) or {}
+    result = load(os.path.join(out, "planar_result.json"))
+    if result is None:
+        return 2
+    rows = []
+    cam_err = plot.get("camera_direction_error_deg", {})
+    for cam, err in sorted(cam_err.items()):
+        rows.append((f"camera {cam} direction error", f"{err:.3f} deg", None))
+    worst_cam = max(cam_err.values()) if cam_err else float("nan")
+    ang = find(ev, "angle_max_rad")
+    ang_deg = math.degrees(ang) if isinstance(ang, (int, float)) else float("nan")
+    t_rel = find(ev, "t_rel", default=float("nan"))
+    pts_rel = find(ev, "points_rel", default=float("nan"))
+    cam_rel = find(ev, "camera_rel", default=float("nan"))
+    rms = result.get("rms_px", float("nan"))
+    rs = logs.get("reconstruct_status", {})
+    lat50, lat99 = rs.get("latency_ms_p50", float("nan")), rs.get("latency_ms_p99", float("nan"))
+    frames = sum(c.get("frames", 0) for c in logs.get("cameras", {}).values())
+    gaps = sum(c.get("seq_gaps", 0) for c in logs.get("cameras", {}).values())
+    cap_dropped = sum(c.get("dropped", 0) for c in logs.get("capture_status", {}).values())
+    drop_frac = gaps / max(1, frames + gaps)
+    rows += [
+        ("worst camera direction error", f"{worst_cam:.3f} deg", BOUNDS["camera_direction_error_deg_max"]),
+        ("object rotation error (max over frames)", f"{ang_deg:.3f} deg", BOUNDS["angle_error_max_deg"]),
+        ("trajectory error (RMS / spread)", f"{t_rel:.4f}", BOUNDS["trajectory_rel"]),
+        ("object points error (RMS / spread)", f"{pts_rel:.4f}", None),
+        ("camera matrix error (relative)", f"{cam_rel:.4f}", None),
+        ("reprojection RMS", f"{rms:.3f} px", BOUNDS["reprojection_rms_px"]),
+        ("trajectory frames", f"{len(result.get('frames', []))}", None),
+        ("latency exposure -> publish p50 / p99", f"{lat50:.1f} / {lat99:.1f} ms", BOUNDS["latency_p99_ms"]),
+        ("tag frames received / lost on the bus", f"{frames} / {gaps}", None),
+        ("frames dropped by the daemons", f"{cap_dropped}", None),
+        ("planar windows OK / published", f"{logs.get('planar_ok', 0)} / {logs.get('planar_messages', 0)}", None),
+        ("messages rejected by the service", f"{sum(rs.get('rejected', {}).values()) if rs else 'n/a'}", None),
+    ]
+    checks = {
+        "camera_direction_error_deg_max": worst_cam,
+        "angle_error_max_deg": ang_deg,
+        "trajectory_rel": t_rel,
+        "reprojection_rms_px": rms,
+        "latency_p99_ms": lat99,
+        "frames_dropped_frac": drop_frac,
+    }
+    failed = [k for k, v in checks.items() if not (isinstance(v, (int, float)) and v <= BOUNDS[k])]
+    width = max(len(r[0]) for r in rows)
+    print(f"\nrigrecon demo ({preset}): planar status {result.get('status')}")
+    print("-" * (width + 32))
+    for name, value, bound in rows:
+        b = f"(bound {bound})" if bound is not None else ""
+        print(f"{name:<{width}}  {value:>18}  {b}")
+    print("-" * (width + 32))
+    summary = {"format": "rigrecon.demo_summary/1", "preset": preset, "planar_status": result.get("status"),
+               "values": checks, "bounds": BOUNDS, "failed": failed}
+    with open(os.path.join(out, "summary.json"), "w", encoding="utf-8") as fh:
+        json.dump(summary, fh, indent=2)
+    if failed:
+        print("demo: bounds exceeded: " + ", ".join(failed))
+        return 1
+    print(f"demo: all bounds met. Files in {out}: planar_result.json, refplane_result.json, groundtruth.json, "
+          "demo.lcm, topview.png, points.ply, eval_planar.json, log_summary.json, summary.json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -4,3 +4,4 @@ rigrecon_add_library(planar
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen)
 
 rigrecon_add_test(planar_solver_test SOURCES planar_solver_test.cc DEPS rigrecon::planar)
+rigrecon_add_test(planar_degenerate_test SOURCES planar_degenerate_test.cc DEPS rigrecon::planar)

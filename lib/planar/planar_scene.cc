@@ -63,8 +63,10 @@ PlanarScene MakePlanarScene(const PlanarSceneOptions& o) {
         t = Eigen::Vector2d(L * uni(rng), L * uni(rng));
         break;
       case SceneMotion::kSmooth:
-        a = 1.2 * std::sin(2 * pi * 0.8 * u + phase) + 0.8 * u;
-        t = Eigen::Vector2d(L * std::cos(2 * pi * 0.7 * u + phase), 0.7 * L * std::sin(2 * pi * 1.1 * u));
+        // About one lap of heading with a wobble, translation on a Lissajous curve (MATH C.1 "smooth":
+        // s14/s1 of the trigonometric system ~1e-3).
+        a = 1.8 * pi * u + 0.6 * std::sin(2 * pi * 1.3 * u + phase);
+        t = Eigen::Vector2d(L * std::cos(2 * pi * 0.9 * u + phase), L * std::sin(2 * pi * 1.4 * u));
         break;
       case SceneMotion::kPureTranslation:
         a = 0.3;
@@ -77,6 +79,10 @@ PlanarScene MakePlanarScene(const PlanarSceneOptions& o) {
       case SceneMotion::kCircle:
         a = 2 * pi * u + phase;
         t = L * Eigen::Vector2d(std::cos(a - pi / 2), std::sin(a - pi / 2));
+        break;
+      case SceneMotion::kFewAngles:
+        a = -1.0 + 1.1 * (f % 3);
+        t = Eigen::Vector2d(L * uni(rng), L * uni(rng));
         break;
       case SceneMotion::kStraightLine:
         a = pi * uni(rng);

@@ -25,6 +25,7 @@ enum class SceneMotion {
   kFixedCentre,        // rotation about a fixed world point (turntable, rank 3)
   kCircle,             // driving on a circle, heading tangent (rank 3)
   kStraightLine,       // rotation while translating along one line (rank 4)
+  kFewAngles,          // only 3 distinct angles, spread translations: rank 5 but a >= 2-D trigonometric null space
 };
 
 enum class SceneCamera { kAffine, kPerspective };

@@ -82,6 +82,14 @@ struct CameraWork {
   bool heights_observable = true;
 };
 
+Matrix5d SymmetricFromVector(const Eigen::VectorXd& y) {
+  Matrix5d Y;
+  int c = 0;
+  for (int i = 0; i < 5; ++i)
+    for (int j = i; j < 5; ++j) Y(i, j) = Y(j, i) = y[c++];
+  return Y;
+}
+
 bool Fail(PlanarMotionSummary* summary, PlanarMotionStatus status, const std::string& message) {
   summary->status = status;
   summary->message = message;
@@ -98,6 +106,8 @@ void PlanarMotionOptions::Check() const {
   if (!(min_motion_snr >= 1.0) || !std::isfinite(min_motion_snr)) bad("min_motion_snr must be >= 1");
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) bad("rank_tolerance must be in (0, 1)");
   if (!(max_trig_ratio > 0.0 && max_trig_ratio <= 1.0)) bad("max_trig_ratio must be in (0, 1]");
+  if (!(max_rms_to_noise >= 1.0)) bad("max_rms_to_noise must be >= 1");
+  if (!(trig_search_ratio > 0.0 && trig_search_ratio <= 1.0)) bad("trig_search_ratio must be in (0, 1]");
   if (!(min_in_plane_conditioning >= 0.0 && min_in_plane_conditioning < 1.0))
     bad("min_in_plane_conditioning must be in [0, 1)");
   if (!(min_axis_visibility >= 0.0 && min_axis_visibility < 1.0)) bad("min_axis_visibility must be in [0, 1)");
@@ -174,6 +184,14 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
   summary->num_frames = F;
   summary->num_cameras = K;
   auto finish = [&](bool ok) {
+    if (summary->status == PlanarMotionStatus::kNumericalFailure && summary->trig_ratio > options.trig_search_ratio) {
+      // A later step failed because the trigonometric step was not determined (MATH C.5).
+      std::ostringstream os;
+      os << "trigonometric step not determined at this noise level (s15/s14 = " << summary->trig_ratio
+         << "), then: " << summary->message;
+      summary->status = PlanarMotionStatus::kTrigIllConditioned;
+      summary->message = os.str();
+    }
     summary->total_ms = Ms(t_start, Clock::now());
     return ok;
   };
@@ -341,19 +359,41 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
   summary->trig_sv = {ts[12] / ts[0], ts[13] / ts[0], ts[14] / ts[0]};
   summary->trig_ratio = ts[13] > 0.0 ? ts[14] / ts[13] : 1.0;
   summary->trig_conditioning = ts[13] / ts[0];
-  if (!(summary->trig_ratio <= options.max_trig_ratio)) {
+  if (!(summary->trig_conditioning > options.rank_tolerance) || !(summary->trig_ratio <= options.max_trig_ratio)) {
     summary->trig_ms = Ms(t_trig, Clock::now());
     std::ostringstream os;
     os << "trigonometric system (A.2) has no 1-D null space: s15/s14 = " << summary->trig_ratio
-       << " > " << options.max_trig_ratio << " (too few distinct angles in the window)";
+       << ", s14/s1 = " << summary->trig_conditioning << " (too few distinct angles in the window)";
     return finish(Fail(summary, PlanarMotionStatus::kTrigIllConditioned, os.str()));
   }
-  Matrix5d Y;
-  {
-    const Eigen::VectorXd y = tsvd.matrixV().col(14);
-    int c = 0;
-    for (int i = 0; i < 5; ++i)
-      for (int j = i; j < 5; ++j) Y(i, j) = Y(j, i) = y[c++];
+  Matrix5d Y = SymmetricFromVector(tsvd.matrixV().col(14));
+  if (summary->trig_ratio > options.trig_search_ratio) {
+    // Weakly determined null space (smooth motion, MATH C.1): the true Y has rank 3 (A.2 step 3), a generic
+    // member of the 2-D near-null space span(v15, v14) has rank 5. Pick the member closest to rank 3.
+    const Matrix5d Y15 = Y, Y14 = SymmetricFromVector(tsvd.matrixV().col(13));
+    auto rank3_defect = [&](double th) {
+      const Matrix5d Yt = std::cos(th) * Y15 + std::sin(th) * Y14;
+      Eigen::Matrix<double, 5, 1> ev = Eigen::SelfAdjointEigenSolver<Matrix5d>(Yt, Eigen::EigenvaluesOnly)
+                                           .eigenvalues().cwiseAbs();
+      std::sort(ev.data(), ev.data() + 5);
+      return (ev[0] * ev[0] + ev[1] * ev[1]) / ev.squaredNorm();
+    };
+    constexpr int kGrid = 90;
+    int best = 0;
+    double best_value = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < kGrid; ++i) {
+      const double v = rank3_defect(M_PI * i / kGrid);
+      if (v < best_value) best_value = v, best = i;
+    }
+    double lo = M_PI * (best - 1) / kGrid, hi = M_PI * (best + 1) / kGrid;  // golden-section refinement
+    const double gr = 0.5 * (std::sqrt(5.0) - 1.0);
+    for (int it = 0; it < 40; ++it) {
+      const double a = hi - gr * (hi - lo), b = lo + gr * (hi - lo);
+      if (rank3_defect(a) < rank3_defect(b)) hi = b; else lo = a;
+    }
+    const double th = 0.5 * (lo + hi);
+    Y = std::cos(th) * Y15 + std::sin(th) * Y14;
+    summary->trig_searched = true;
   }
   const Vector5d u = Mh.transpose() * Eigen::VectorXd::Ones(F);  // Mh u = 1 (Eq 9 linear part)
   Eigen::SelfAdjointEigenSolver<Matrix5d> yeig(Y);
@@ -654,6 +694,21 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
   summary->rms_px = ReprojectionRms(problem, *solution);
   if (!std::isfinite(summary->rms_px)) {
     return finish(Fail(summary, PlanarMotionStatus::kNumericalFailure, "non-finite result"));
+  }
+  summary->has_solution = true;
+  // Judge the closed form against the noise level (MATH C.5): when the trigonometric step is not determined at
+  // this noise level (too few distinct angles, or smooth motion with strong noise), the reprojection RMS is a
+  // large multiple of the noise floor sqrt(2) sigma although every rank test passed.
+  if (summary->noise_sigma_px > 0.0 && C > 5) {
+    const double floor_px = std::max(std::sqrt(2.0) * summary->noise_sigma_px, 1e-6);
+    if (summary->rms_px > options.max_rms_to_noise * floor_px) {
+      std::ostringstream os;
+      os << "closed form not determined at this noise level: reprojection RMS " << summary->rms_px << " px = "
+         << summary->rms_px / floor_px << " x the noise floor " << floor_px << " px (trig s15/s14 = "
+         << summary->trig_ratio << ", s14/s1 = " << summary->trig_conditioning
+         << "): too few distinct angles, or too smooth a motion for this noise";
+      return finish(Fail(summary, PlanarMotionStatus::kTrigIllConditioned, os.str()));
+    }
   }
   if (K >= 2) summary->ambiguities.push_back({PlanarAmbiguity::kAxisTranslationPerCamera, ""});
   if (!options.resolve_axis_sign) summary->ambiguities.push_back({PlanarAmbiguity::kAxisSignPerCamera, ""});

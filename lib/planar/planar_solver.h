@@ -77,7 +77,15 @@ struct PlanarMotionOptions {
   double rank_tolerance = 1e-9;
   // Trigonometric step (A.2): trig_ratio = s_15 / s_14 of the F x 15 system must stay below this, else its null
   // space is not 1-D (too few frames or too few distinct angles). In (0, 1].
-  double max_trig_ratio = 0.5;
+  double max_trig_ratio = 0.95;
+  // When trig_ratio exceeds this, the null vector is picked in the 2-D space of the two smallest singular vectors
+  // as the member closest to rank 3 (the true Y has rank 3; departure from MATH A.2, which takes the smallest
+  // singular vector: with smooth motion and noise that vector is a mixture). In (0, 1].
+  double trig_search_ratio = 0.05;
+  // Final check against the noise level: a closed-form reprojection RMS above max_rms_to_noise * sqrt(2) sigma
+  // (sigma as above; skipped when unknown) means the trigonometric step is not determined at this noise level
+  // (status kTrigIllConditioned). MATH C.5: such outputs are 20-200 px for 0.5 px noise. >= 1.
+  double max_rms_to_noise = 4.0;
   // A camera's planar rows Pt^k (A.5) count as invertible when s_min / s_max >= this: about the sine of the angle
   // between its viewing direction and the motion plane. Cameras below it borrow T from another camera. In [0, 1).
   double min_in_plane_conditioning = 1e-2;
@@ -159,6 +167,7 @@ struct PlanarMotionSummary {
   int motion_rank = 0;                  // rank of W at the noise level (5 = full)
   std::vector<double> trig_sv;          // A.2: 3 smallest singular values of the F x 15 system / largest
   double trig_ratio = 0.0;              // s_15 / s_14 (~0 when the null space is well defined)
+  bool trig_searched = false;           // the rank-3 search of Options::trig_search_ratio was used
   double trig_conditioning = 0.0;       // s_14 / s_1 of the F x 15 system (MATH C.1: ~1e-3 smooth, ~0.3 spread)
   double rms_px = 0.0;                  // reprojection RMS (paper §6): ||W - W_model||_F / sqrt(F sum N_k)
   double rms_rank5_px = 0.0;            // same for the unconstrained rank-5 fit (a lower bound)
@@ -169,10 +178,15 @@ struct PlanarMotionSummary {
   double trig_ms = 0.0;
   double total_ms = 0.0;
 
+  // A complete solution was written (status OK, or kTrigIllConditioned found by the final RMS check: then the
+  // solution is a poor start that a refinement may still rescue; see planar_refine.h).
+  bool has_solution = false;
+
   bool IsOk() const { return status == PlanarMotionStatus::kOk; }
 };
 
-// Solves the problem. Returns summary->IsOk(). Never throws for any data; solution is valid only when OK.
+// Solves the problem. Returns summary->IsOk(). Never throws for any data; solution is valid only when OK
+// (or, as a starting point only, when summary->has_solution).
 // options must have passed Check().
 bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOptions& options,
                        PlanarMotionSolution* solution, PlanarMotionSummary* summary);

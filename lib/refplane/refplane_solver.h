@@ -216,6 +216,8 @@ struct RefPlaneResult {
   std::map<std::string, double> parallax_px; // B.5 parallax of every used point
   double rms_px = 0;                         // RMS reprojection error over non-reference observations (B.4)
   double rms_px_unit_rays = 0;               // RMS of the first (unit-ray) solve
+  bool refined = false;                      // bundle adjustment applied (bundle_adjustment.h)
+  double rms_px_before_refine = 0;           // rms_px of the linear solution
 
   int num_views = 0, num_points = 0, num_observations = 0;  // inputs used (observations: non-reference)
   RefPlaneTimings timings;

@@ -1,0 +1,65 @@
+// Beyond the paper: bundle adjustment of a reference-plane result (Ceres) and the Sturm-Triggs projective
+// factorisation baseline (MATH.md B.8) used for the comparisons of bench/refplane_paper.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "refplane/refplane_solver.h"
+
+namespace rigrecon::refplane {
+
+// Bundle adjustment, minimising the pixel reprojection error of every observation the result explains.
+//  projective frame: every P_j (3x4) and homogeneous point (4) on a sphere (Ceres SphereManifold), so points on
+//    the reference plane (W = 0) stay representable; the four reference points are fixed at the canonical basis
+//    (the gauge and "perfect basis" assumption of the linear method) unless refine_reference_points.
+//  metric frame: K_j fixed, R_j (angle-axis, from P_j) and centres C_j and points X_i (3-D) refined.
+struct RefineOptions {
+  int max_iterations = 100;
+  double function_tolerance = 1e-12;
+  bool refine_reference_points = false;  // projective: let the 4 reference points move too (full ML)
+  void Check() const;                    // throws InputError
+};
+
+struct RefineSummary {
+  bool ok = false;
+  std::string message;
+  double rms_before_px = 0;
+  double rms_after_px = 0;   // over the same observations as rms_before_px (non-reference in projective mode)
+  double rms_all_px = 0;     // over all observations incl. the reference points
+  int iterations = 0;
+  double time_ms = 0;
+};
+
+// Updates result (points, plane_points, views' P and centres, rms_px, refined, rms_px_before_refine) in place.
+// Does nothing and returns ok = false when result is not OK. Never throws.
+RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* result, const RefineOptions& options = {});
+
+// Sturm-Triggs projective factorisation (B.8) for full visibility: per-view Hartley normalisation, unit
+// homogeneous points, depths 1, then repeat {balance (3 sweeps rows/columns), rank-4 SVD, depth update} until
+// the pixel RMS changes by less than `tolerance` (relative). Depth update lam_ij = x_ij . (P_j X_i) (unit x:
+// the LS depth along the ray), or the literal (P_j X_i)_3 with update_third (which stalls, B.8).
+struct SturmTriggsOptions {
+  int max_iterations = 5000;
+  double tolerance = 1e-12;
+  bool update_third = false;
+};
+struct SturmTriggsResult {
+  bool ok = false;
+  std::string message;
+  std::vector<Eigen::Matrix<double, 3, 4>> P;   // pixels <- projective frame, one per view
+  std::map<std::string, Eigen::Vector4d> X;     // homogeneous points (every point seen in all views)
+  double rms_px = 0;                            // all points
+  int iterations = 0;
+};
+SturmTriggsResult SturmTriggs(const std::vector<View>& views, const SturmTriggsOptions& options = {});
+
+// RMS (px) of homogeneous points X under cameras P (one per view) over the observations of `views` whose id is
+// in X and, when `only` is non-empty, in `only`.
+double ReprojectionRms(const std::vector<Eigen::Matrix<double, 3, 4>>& P, const std::map<std::string, Eigen::Vector4d>& X,
+                       const std::vector<View>& views, const std::vector<std::string>& only = {});
+
+}  // namespace rigrecon::refplane

@@ -1,0 +1,163 @@
+#include "refplane/refplane_cli.h"
+
+#include <cstdio>
+
+#include <CLI/CLI.hpp>
+#include <Eigen/Dense>
+
+#include "common/check.h"
+#include "io/groundtruth.h"
+#include "io/json_util.h"
+#include "io/observations.h"
+#include "refplane/alignment.h"
+#include "refplane/geometry.h"
+#include "refplane/refinement.h"
+#include "refplane/result_io.h"
+
+namespace rigrecon::refplane {
+
+// --metric: K_j comes from the observations file. R_j is not in that file, so it is taken from the reference
+// square itself (the common case: the reference is an AprilTag, whose corners form a square): with K known the
+// homography of the square gives R_camera_square (geometry.h RotationFromSquare; sign: square in front). The
+// metric frame is then the square's frame (libapriltag corner order: x towards corner 1-from-0, y towards
+// corner 0-from-3, z into the tag), centred on the square, its side = --reference-size. The linear method
+// then runs with p' = R^T K^-1 x (B.7) and the reference corners are ordinary points.
+int RunSolveCommand(const SolveCommandArgs& a) {
+  const io::Observations obs = io::ReadObservations(a.in);
+  const std::array<std::string, 4> reference = ParseReferenceIds(a.reference);
+  std::vector<View> views = ViewsFromObservations(obs, a.metric);
+  RefPlaneOptions o;
+  if (a.path == "dense") {
+    o.path = SolverPath::kDense;
+  } else if (a.path == "sparse") {
+    o.path = SolverPath::kSparse;
+  } else if (a.path != "auto") {
+    throw InputError("--path must be auto, dense or sparse");
+  }
+  if (a.near_plane == "none") {
+    o.near_plane = NearPlaneMode::kNone;
+  } else if (a.near_plane == "threshold") {
+    o.near_plane = NearPlaneMode::kThreshold;
+  } else if (a.near_plane != "iterative") {
+    throw InputError("--near-plane must be none, iterative or threshold");
+  }
+  if (a.unit_rays) o.weighting = Weighting::kUnitRays;
+  if (a.metric) {
+    o.metric = true;
+    o.metric_reference_side = a.reference_size;
+    for (View& v : views) {
+      std::array<Eigen::Vector2d, 4> x;
+      bool all = true;
+      for (int k = 0; k < 4 && all; ++k) {
+        auto it = v.points.find(reference[k]);
+        all = it != v.points.end();
+        if (all) x[k] = it->second;
+      }
+      if (!all) continue;  // no R: the solver drops the view (listed in dropped_views)
+      if (auto r = RotationFromSquare(*v.K, x)) v.R_camera_world = *r;
+    }
+  }
+  o.Check();
+  RefPlaneSolver solver(o);
+  RefPlaneResult r = solver.Solve(views, reference);
+  if (a.refine && r.ok()) {
+    const RefineSummary s = RefineRefPlane(views, &r);
+    std::fprintf(stderr, "refine: %s (rms %.6g -> %.6g px)\n", s.message.c_str(), s.rms_before_px, s.rms_after_px);
+  }
+  WriteRefPlaneResult(r, a.out);
+  std::printf("refplane: %s%s%s  views %d  points %d  observations %d  rms %.6g px  sv ratio %.4g  %s path  %.2f ms\n",
+              r.status_name(), r.message.empty() ? "" : ": ", r.message.c_str(), r.num_views, r.num_points,
+              r.num_observations, r.rms_px, r.singular_value_ratio, SolverPathName(r.path_used), r.timings.total_ms);
+  return r.ok() ? 0 : 1;
+}
+
+int RunEvalCommand(const EvalCommandArgs& a) {
+  const RefPlaneResult r = ReadRefPlaneResult(a.result);
+  const io::GroundTruth gt = io::ParseGroundTruth(io::ReadTextFile(a.truth), a.truth);
+  std::string mode = a.alignment;
+  if (mode == "auto") mode = r.frame_kind == FrameKind::kMetric ? "similarity" : "projective";
+  if (mode != "projective" && mode != "similarity") throw InputError("--alignment must be auto, projective or similarity");
+  std::vector<Eigen::Vector4d> ep;
+  std::vector<Eigen::Vector3d> ep3, tp, ec, tc;
+  std::vector<Eigen::Matrix<double, 3, 4>> pe, pt;
+  for (const auto& [id, x] : r.points) {
+    auto it = gt.world_points.find(id);
+    if (it == gt.world_points.end()) continue;
+    ep.push_back(x.homogeneous());
+    ep3.push_back(x);
+    tp.push_back(it->second);
+  }
+  if (mode == "projective") {
+    for (const auto& [id, x] : r.plane_points) {
+      auto it = gt.world_points.find(id);
+      if (it == gt.world_points.end()) continue;
+      ep.push_back((Eigen::Vector4d() << x, 0.0).finished());
+      tp.push_back(it->second);
+    }
+  }
+  for (const ViewResult& v : r.views) {
+    const io::TruthCamera* c = gt.FindCamera(v.camera);
+    if (c == nullptr || !c->T_camera_world || !c->K) continue;
+    const Eigen::Matrix3d rot = c->T_camera_world->topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = c->T_camera_world->topRightCorner<3, 1>();
+    ec.push_back(v.center);
+    tc.push_back(-rot.transpose() * t);
+    pe.push_back(v.P);
+    Eigen::Matrix<double, 3, 4> p;
+    p << rot, t;
+    pt.push_back(IntrinsicsMatrix(*c->K) * p);
+  }
+  AlignmentError e = mode == "projective" ? AlignProjective(ep, tp, ec, tc) : AlignSimilarity(ep3, tp, ec, tc, true);
+  if (mode == "projective") e.camera_rel = CameraErrorProjective(pe, pt, e.T_truth_est);
+  if (!e.ok) throw InputError("too few matching points and cameras between result and truth to align");
+  std::printf("refplane eval (%s): points %d  centres %d  points_rel %.3g  centers_rel %.3g  max_rel %.3g%s  rms %.6g px  status %s\n",
+              mode.c_str(), e.num_points, e.num_centers, e.points_rel, e.centers_rel, e.max_rel,
+              mode == "projective" ? ("  camera_rel " + std::to_string(e.camera_rel)).c_str() : "", r.rms_px,
+              r.status_name());
+  if (!a.json_out.empty()) {
+    io::Json j;
+    j["format"] = "rigrecon.refplane_eval/1";
+    j["alignment"] = mode;
+    j["points_rel"] = e.points_rel;
+    j["centers_rel"] = e.centers_rel;
+    j["max_rel"] = e.max_rel;
+    j["camera_rel"] = e.camera_rel;
+    j["num_points"] = e.num_points;
+    j["num_centers"] = e.num_centers;
+    j["rms_px"] = r.rms_px;
+    j["status"] = r.status_name();
+    j["T_truth_est"] = io::MatrixToJson(e.T_truth_est);
+    io::WriteTextFile(a.json_out, j.dump(1) + "\n");
+  }
+  if (!r.ok()) return 1;
+  return a.max_rel > 0 && !(e.max_rel <= a.max_rel) ? 1 : 0;
+}
+
+void RegisterSolveCommand(CLI::App& app) {
+  auto args = std::make_shared<SolveCommandArgs>();
+  CLI::App* sub = app.add_subcommand("refplane", "Rother-Carlsson reference-plane reconstruction of points and camera centres");
+  sub->add_option("--in", args->in, "observations JSON (rigrecon.observations/1); each frame is a view")->required();
+  sub->add_option("--reference", args->reference, "four reference point ids ID,ID,ID,ID, or a tag id (its 4 corners)")
+      ->required();
+  sub->add_option("--out", args->out, "result JSON (rigrecon.refplane_result/1)")->required();
+  sub->add_flag("--metric", args->metric, "metric mode: K from the observations, R from the reference square");
+  sub->add_option("--reference-size", args->reference_size, "metric: side of the reference square (world units)");
+  sub->add_flag("--refine", args->refine, "bundle adjustment of the linear result (Ceres)");
+  sub->add_option("--path", args->path, "null-space solver: auto | dense | sparse");
+  sub->add_option("--near-plane", args->near_plane, "near-plane points: iterative | threshold | none");
+  sub->add_flag("--unit-rays", args->unit_rays, "the paper's unit-ray cost only (no re-weighting)");
+  sub->callback([args] { SetExitCodeOfLastCommand(RunSolveCommand(*args)); });
+}
+
+void RegisterEvalCommand(CLI::App& app) {
+  auto args = std::make_shared<EvalCommandArgs>();
+  CLI::App* sub = app.add_subcommand("refplane", "score a reference-plane result against ground truth (MATH B.9)");
+  sub->add_option("--result", args->result, "result JSON (rigrecon.refplane_result/1)")->required();
+  sub->add_option("--truth", args->truth, "ground truth JSON (rigrecon.groundtruth/1): world_points, cameras")->required();
+  sub->add_option("--json", args->json_out, "write the scores as JSON");
+  sub->add_option("--alignment", args->alignment, "auto | projective (4x4) | similarity");
+  sub->add_option("--max-rel", args->max_rel, "exit 1 when the max relative error exceeds this");
+  sub->callback([args] { SetExitCodeOfLastCommand(RunEvalCommand(*args)); });
+}
+
+}  // namespace rigrecon::refplane

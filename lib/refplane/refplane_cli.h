@@ -1,0 +1,38 @@
+// Subcommands of the batch tools (tools/solve, tools/eval pick them up through target rigrecon::refplane_cli):
+//   rigrecon-solve refplane --in OBS.json --reference ID,ID,ID,ID|TAG --out RESULT.json [--metric] [--refine]
+//   rigrecon-eval  refplane --result RESULT.json --truth TRUTH.json [--alignment auto|projective|similarity]
+// Callbacks throw rigrecon::InputError for bad input (exit 2) and set exit code 1 when the solver status is not
+// OK or a requested error bound is exceeded.
+#pragma once
+
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace rigrecon::refplane {
+
+void RegisterSolveCommand(CLI::App& app);
+void RegisterEvalCommand(CLI::App& app);
+
+// The two commands as functions (what the callbacks run; tests call them directly). Return the exit code.
+struct SolveCommandArgs {
+  std::string in, reference, out;
+  bool metric = false;        // K from the observations file; R_j from the reference square (see .cc)
+  double reference_size = 1;  // metric: side of the reference square in world units
+  bool refine = false;
+  std::string path = "auto";  // auto | dense | sparse
+  std::string near_plane = "iterative";  // none | iterative | threshold
+  bool unit_rays = false;     // the paper's weighting only (no re-weighting)
+};
+int RunSolveCommand(const SolveCommandArgs& args);
+
+struct EvalCommandArgs {
+  std::string result, truth, json_out;
+  std::string alignment = "auto";  // auto: projective for projective results, similarity for metric ones
+  double max_rel = -1;             // > 0: exit 1 when the max relative error exceeds it
+};
+int RunEvalCommand(const EvalCommandArgs& args);
+
+}  // namespace rigrecon::refplane

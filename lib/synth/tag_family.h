@@ -1,0 +1,39 @@
+// libapriltag tag families by name, and their bit images (apriltag_to_image: one pixel per bit, the white
+// ring included; pixel-identical to the official tag PNGs).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+struct apriltag_family;
+
+namespace rigrecon::synth {
+
+class TagFamily {
+ public:
+  // tag36h11, tag25h9, tag16h5, tag36h10, tagStandard41h12, tagStandard52h13, tagCircle21h7,
+  // tagCircle49h12, tagCustom48h12. Throws InputError for other names.
+  explicit TagFamily(const std::string& name);
+  ~TagFamily();
+  TagFamily(const TagFamily&) = delete;
+  TagFamily& operator=(const TagFamily&) = delete;
+
+  const std::string& name() const { return name_; }
+  apriltag_family* get() const { return family_; }
+  int total_width() const;      // bits across the whole image (tag36h11: 10)
+  int width_at_border() const;  // bits across the detected border square (tag36h11: 8)
+  int num_codes() const;
+  // total_width x total_width CV_8U, 0 = black, 255 = white, row 0 = top of the printed tag.
+  cv::Mat BitImage(int id) const;
+
+  static std::vector<std::string> Names();
+
+ private:
+  std::string name_;
+  apriltag_family* family_ = nullptr;
+  void (*destroy_)(apriltag_family*) = nullptr;
+};
+
+}  // namespace rigrecon::synth

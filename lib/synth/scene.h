@@ -101,7 +101,8 @@ struct SynthOptions {
   double amplitude_x = 0.5;      // m, translation amplitude along world x
   double amplitude_y = 0.35;     // m, along world y
   double angle_amplitude = 1.3;  // rad, amplitude of the angle sweep
-  double motion_period_s = 8;    // s, base period (the other components have incommensurate fractions of it)
+  double motion_period_s = 4;    // s, base period (the other components have incommensurate fractions of it);
+                                 // short enough that every 2 s window spans the 5-D subspace well (MATH C.1)
   // --- output
   std::string video = "none";    // none | avi (MJPG, lossy) | mkv (FFV1, lossless)
   int png_compression = 1;       // 0-9, PNG is lossless at every level; 1 is fastest

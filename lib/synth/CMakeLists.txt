@@ -16,5 +16,5 @@ if(RIGRECON_BUILD_TESTS)
 endif()
 if(RIGRECON_BUILD_TESTS)
   rigrecon_add_test(synth_rig_writer_test SOURCES rig_writer_test.cc
-    DEPS rigrecon::synth rigrecon_synth_test_util opencv_imgcodecs yaml-cpp)
+    DEPS rigrecon::synth rigrecon_synth_test_util opencv_imgcodecs opencv_imgproc opencv_videoio yaml-cpp)
 endif()

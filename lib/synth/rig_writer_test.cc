@@ -11,6 +11,8 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include "common/check.h"
@@ -265,6 +267,28 @@ TEST(RigWriter, RigYamlPointsAtTheRenderedFiles) {
   EXPECT_EQ(*gt.reference_tag, 20);
   EXPECT_EQ(static_cast<int>(gt.object_frames.size()), o.NumFrames());
   EXPECT_NEAR((gt.object_points.at("4:c") - Eigen::Vector3d(0, 0, o.box_height)).norm(), 0, 1e-12);
+}
+
+TEST(RigWriter, MkvVideoHoldsTheSameFramesLosslessly) {
+  SynthOptions o = Quick();
+  o.duration_s = 0.5;
+  o.num_cameras = 1;
+  o.video = "mkv";
+  const fs::path dir = TempDir("video");
+  WriteRig(o, dir.string());
+  cv::VideoCapture cap((dir / "cam0.mkv").string(), cv::CAP_FFMPEG);
+  ASSERT_TRUE(cap.isOpened());
+  int frames = 0;
+  for (cv::Mat frame; cap.read(frame); ++frames) {
+    cv::Mat grey = frame;
+    if (frame.channels() == 3) cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    char name[32];
+    std::snprintf(name, sizeof(name), "frame_%06d.png", frames);
+    const cv::Mat png = cv::imread((dir / "cam0" / name).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(png.empty()) << name;
+    EXPECT_EQ(cv::norm(grey, png, cv::NORM_INF), 0) << name;
+  }
+  EXPECT_EQ(frames, o.NumFrames());
 }
 
 TEST(SynthOptions, CheckRejectsBadOptions) {

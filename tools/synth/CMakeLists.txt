@@ -1,3 +1,6 @@
 if(RIGRECON_BUILD_TOOLS)
   rigrecon_add_executable(rigrecon-synth SOURCES main.cc DEPS rigrecon::synth rigrecon::common CLI11::CLI11)
 endif()
+if(RIGRECON_BUILD_TOOLS)
+  rigrecon_add_script_test(synth_cli_test COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/synth_cli_test.sh TIMEOUT 120)
+endif()

@@ -1,0 +1,1 @@
+rigrecon_add_benchmark(synth_bench SOURCES synth_bench.cc DEPS rigrecon::synth opencv_imgcodecs)

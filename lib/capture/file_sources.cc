@@ -41,7 +41,9 @@ std::vector<std::string> ListImageFiles(const std::string& folder_or_glob) {
   std::error_code ec;
   if (std::filesystem::is_directory(folder_or_glob, ec)) {
     for (const auto& entry : std::filesystem::directory_iterator(folder_or_glob, ec)) {
-      if (entry.is_regular_file(ec) && HasImageExtension(entry.path().string())) {
+      // Every image-named entry is a frame slot, also a broken link: reading it fails and is reported then.
+      std::error_code entry_ec;
+      if (!entry.is_directory(entry_ec) && HasImageExtension(entry.path().string())) {
         files.push_back(entry.path().string());
       }
     }
@@ -105,7 +107,7 @@ ImagesSource::ImagesSource(const SourceOptions& options) : options_(options), cl
     period_us_ = std::max<int64_t>(1, static_cast<int64_t>(std::llround(1e6 / fps)));
     base_utime_ = NowUtime();
   }
-  next_due_ = clock_.DueMonotonic(UtimeOf(0));
+  // The playback clock starts at the first Read() (next_due_ = 0: due at once).
 }
 
 int64_t ImagesSource::UtimeOf(int64_t global_index) const {
@@ -136,6 +138,7 @@ ReadResult ImagesSource::Read(Frame* frame) {
   if (next_due_ > MonotonicUtime()) return result;  // early wake-up
   const int64_t index = next_;
   const std::string& path = files_[static_cast<std::size_t>(index % n)];
+  clock_.DueMonotonic(UtimeOf(index));  // starts the clock at the first frame
   ++next_;
   // After the last frame (no loop) the next Read() is due at once and reports the end.
   next_due_ = next_ >= n && !options_.loop ? 0 : clock_.DueMonotonic(UtimeOf(next_));
@@ -159,7 +162,6 @@ VideoSource::VideoSource(const SourceOptions& options) : options_(options), cloc
   const double file_fps = capture_.get(cv::CAP_PROP_FPS);
   fps_ = options_.fps > 0 ? options_.fps : (file_fps > 0.5 && file_fps < 1000 ? file_fps : 30.0);
   base_utime_ = NowUtime();
-  next_due_ = clock_.DueMonotonic(base_utime_);
 }
 
 bool VideoSource::Open(std::string* error) {
@@ -216,6 +218,7 @@ ReadResult VideoSource::Read(Frame* frame) {
   }
   const int64_t index = next_++;
   ++in_file_;
+  clock_.DueMonotonic(base_utime_ + static_cast<int64_t>(std::llround(static_cast<double>(index) * 1e6 / fps_)));
   frame->utime = base_utime_ + static_cast<int64_t>(std::llround(static_cast<double>(index) * 1e6 / fps_));
   next_due_ = clock_.DueMonotonic(base_utime_ + static_cast<int64_t>(std::llround(
                                                     static_cast<double>(next_) * 1e6 / fps_)));

@@ -22,13 +22,15 @@ bool LooksLikeJpeg(const std::vector<uint8_t>& bytes) {
   return bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
 }
 
-// libapriltag's decoder. Returns false when pjpeg cannot decode (the caller may fall back to OpenCV).
-bool DecodeWithPjpeg(const uint8_t* data, std::size_t size, uint32_t flags, cv::Mat* gray) {
+// libapriltag's decoder. Returns false when pjpeg cannot decode; *pjpeg_error is its error code (0 if it
+// produced no image for another reason).
+bool DecodeWithPjpeg(const uint8_t* data, std::size_t size, uint32_t flags, cv::Mat* gray, int* pjpeg_error) {
   int err = 0;
   pjpeg_t* pj = pjpeg_create_from_buffer(const_cast<uint8_t*>(data), static_cast<int>(size), flags, &err);
+  *pjpeg_error = err;
   if (pj == nullptr) return false;
   bool ok = false;
-  if (err == 0 && pj->error == 0 && pj->width > 0 && pj->height > 0) {
+  if (err == 0 && pj->error == 0 && pj->width > 0 && pj->height > 0 && pj->ncomponents > 0) {
     image_u8_t* im = pjpeg_to_u8_baseline(pj);
     if (im != nullptr) {
       cv::Mat view(im->height, im->width, CV_8UC1, im->buf, static_cast<std::size_t>(im->stride));
@@ -36,6 +38,8 @@ bool DecodeWithPjpeg(const uint8_t* data, std::size_t size, uint32_t flags, cv::
       image_u8_destroy(im);
       ok = true;
     }
+  } else if (err == 0) {
+    *pjpeg_error = pj->error;
   }
   pjpeg_destroy(pj);
   return ok;
@@ -62,7 +66,23 @@ bool DecodeImageBuffer(const std::vector<uint8_t>& bytes, const std::string& nam
     return false;
   }
   if (LooksLikeJpeg(bytes)) {
-    if (DecodeWithPjpeg(bytes.data(), bytes.size(), 0, gray)) return true;
+    // A truncated JPEG lacks its end-of-image marker; pjpeg would "hallucinate" the missing data and libjpeg
+    // would return a half-grey image, so check first (some writers pad after EOI: skip trailing zeros).
+    std::size_t end = bytes.size();
+    while (end > 2 && bytes[end - 1] == 0) --end;
+    if (end < 4 || bytes[end - 2] != 0xFF || bytes[end - 1] != 0xD9) {
+      *error = name + ": truncated JPEG (no end-of-image marker)";
+      return false;
+    }
+    int pjpeg_error = 0;
+    if (DecodeWithPjpeg(bytes.data(), bytes.size(), 0, gray, &pjpeg_error)) return true;
+    // pjpeg reads baseline JPEG only: other kinds (progressive, arithmetic coding) go to OpenCV. A truncated
+    // or corrupt baseline file is an error, not a case for OpenCV (libjpeg would return a half-grey image).
+    if (pjpeg_error == PJPEG_ERR_EOF || pjpeg_error == PJPEG_ERR_RESET || pjpeg_error == PJPEG_ERR_DHT ||
+        pjpeg_error == PJPEG_ERR_DQT || pjpeg_error == PJPEG_ERR_MISSING_DHT) {
+      *error = name + ": corrupt or truncated JPEG (libapriltag pjpeg error " + std::to_string(pjpeg_error) + ")";
+      return false;
+    }
   }
   if (DecodeWithOpenCv(bytes.data(), bytes.size(), gray)) return true;
   *error = name + ": cannot decode image (corrupt or unsupported format)";
@@ -139,8 +159,9 @@ bool ConvertRawFrame(PixelFormat format, const uint8_t* data, std::size_t size, 
       return true;
     }
     case PixelFormat::kMjpeg: {
+      int pjpeg_error = 0;
       if (DecodeWithOpenCv(data, size, gray) ||
-          DecodeWithPjpeg(data, size, PJPEG_MJPEG, gray)) {  // pjpeg: JPEGs without DHT segments
+          DecodeWithPjpeg(data, size, PJPEG_MJPEG, gray, &pjpeg_error)) {  // pjpeg: JPEGs without DHT segments
         if (gray->cols != width || gray->rows != height) {
           *error = "MJPEG frame is " + std::to_string(gray->cols) + "x" + std::to_string(gray->rows) +
                    ", format says " + std::to_string(width) + "x" + std::to_string(height);

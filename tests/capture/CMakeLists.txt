@@ -8,3 +8,10 @@ target_include_directories(rigrecon_capture_test_support PUBLIC "${CMAKE_CURRENT
 target_compile_definitions(rigrecon_capture_test_support PRIVATE RIGRECON_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_link_libraries(rigrecon_capture_test_support PUBLIC rigrecon::build_options rigrecon::common LCM::lcm
   apriltag::apriltag apriltag::utils opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+
+rigrecon_add_test(capture_daemon_test SOURCES capture_daemon_test.cc
+  DEPS rigrecon::capture rigrecon_capture_test_support)
+rigrecon_add_test(capture_cli_test SOURCES capture_cli_test.cc DEPS rigrecon_capture_test_support)
+if(TARGET capture_cli_test)
+  add_dependencies(capture_cli_test rigrecon-capture)
+endif()

@@ -152,10 +152,14 @@ bool ConvertRawFrame(PixelFormat format, const uint8_t* data, std::size_t size, 
         *error = "short YUYV frame (" + std::to_string(size) + " bytes)";
         return false;
       }
-      // Y0 U Y1 V: the luma is every other byte; that is the grey image the detector wants.
-      const cv::Mat yuyv(height, width, CV_8UC2, const_cast<uint8_t*>(data), stride);
+      // Y0 U Y1 V: the luma is every other byte; that is the grey image the detector wants. A plain loop
+      // (vectorised by the compiler) is several times faster than cv::extractChannel here.
       gray->create(height, width, CV_8UC1);
-      cv::extractChannel(yuyv, *gray, 0);
+      for (int r = 0; r < height; ++r) {
+        const uint8_t* __restrict src = data + static_cast<std::size_t>(r) * stride;
+        uint8_t* __restrict dst = gray->ptr<uint8_t>(r);
+        for (int c = 0; c < width; ++c) dst[c] = src[2 * c];
+      }
       return true;
     }
     case PixelFormat::kMjpeg: {

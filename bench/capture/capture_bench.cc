@@ -21,6 +21,7 @@
 
 #include "capture/capture_daemon.h"
 #include "capture/image_decode.h"
+#include "common/logging.h"
 #include "common/time.h"
 #include "tag_scene.h"
 
@@ -122,6 +123,7 @@ void BM_BareLibapriltag(benchmark::State& state) {
 }
 
 void DaemonPath(benchmark::State& state, bool png) {
+  SetLogLevel("warn");
   const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
   const Frames& frames = GetFrames(w, h);
   DaemonOptions o;
@@ -154,6 +156,7 @@ void BM_DaemonPng(benchmark::State& state) { DaemonPath(state, true); }
 // each and
 // daemon_vs_bare = bare time / daemon time (the daemon's throughput relative to bare libapriltag).
 void BM_PairedYuyv(benchmark::State& state) {
+  SetLogLevel("warn");
   const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
   const Frames& frames = GetFrames(w, h);
   apriltag_family_t* family = tag36h11_create();

@@ -27,42 +27,58 @@ KeyframeSelection SelectKeyframes(const std::deque<sync::SyncedFrame>& history, 
     for (const auto& f : history) present += f.points.size() > k && !f.points[k].empty() ? 1 : 0;
     if (present >= count) required.push_back(k);
   }
-  std::vector<int> cand;  // history indices
-  std::vector<double> value;  // cand.size() x 2m (u, v; NaN = unseen)
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (int i = 0; i < n; ++i) {
+  std::vector<int> cand;      // history indices
+  std::vector<double> value;  // cand.size() x 2m: (u, v) per slot, 0 where unseen
+  std::vector<double> seen;   // cand.size() x 2m: 1 where seen
+  // At most 3 * count candidates, evenly spaced in the history (the newest always included): the spread of a
+  // farthest-point sample barely changes, the cost drops with the history length.
+  const int stride = std::max(1, n / std::max(1, 3 * count));
+  std::vector<double> v(2 * static_cast<std::size_t>(m)), w(2 * static_cast<std::size_t>(m));
+  for (int i = (n - 1) % stride; i < n; i += stride) {
     const sync::SyncedFrame& f = history[static_cast<std::size_t>(i)];
     bool all_required = true;
     for (std::size_t k : required) all_required = all_required && f.points.size() > k && !f.points[k].empty();
     if (i != n - 1 && !all_required) continue;
-    int seen = 0;
-    std::vector<double> v(2 * static_cast<std::size_t>(m), nan);
-    for (int j = 0; j < m; ++j) {
-      const auto& pts = f.points[slots[static_cast<std::size_t>(j)].first];
-      auto it = pts.find(*slots[static_cast<std::size_t>(j)].second);
-      if (it == pts.end()) continue;
-      ++seen;
-      v[2 * static_cast<std::size_t>(j)] = it->second.x();
-      v[2 * static_cast<std::size_t>(j) + 1] = it->second.y();
+    std::fill(v.begin(), v.end(), 0.0);
+    std::fill(w.begin(), w.end(), 0.0);
+    int hits = 0;
+    // Slots are grouped by camera and sorted by id within a camera (map order): merge with the frame's map.
+    std::size_t j = 0;
+    while (j < slots.size()) {
+      const std::size_t k = slots[j].first;
+      if (k >= f.points.size()) break;
+      auto it = f.points[k].begin();
+      const auto end = f.points[k].end();
+      for (; j < slots.size() && slots[j].first == k; ++j) {
+        while (it != end && it->first < *slots[j].second) ++it;
+        if (it == end || it->first != *slots[j].second) continue;
+        ++hits;
+        v[2 * j] = it->second.x();
+        v[2 * j + 1] = it->second.y();
+        w[2 * j] = w[2 * j + 1] = 1.0;
+      }
     }
-    if (i != n - 1 && (m == 0 || seen < min_coverage * m)) continue;
+    if (i != n - 1 && (m == 0 || hits < min_coverage * m)) continue;
     cand.push_back(i);
     value.insert(value.end(), v.begin(), v.end());
+    seen.insert(seen.end(), w.begin(), w.end());
   }
   sel.candidates = static_cast<int>(cand.size());
   const int c = static_cast<int>(cand.size());
+  const std::size_t width = 2 * static_cast<std::size_t>(m);
   auto dist = [&](int a, int b) {
-    const double* va = &value[static_cast<std::size_t>(a) * 2 * static_cast<std::size_t>(m)];
-    const double* vb = &value[static_cast<std::size_t>(b) * 2 * static_cast<std::size_t>(m)];
-    double s = 0;
-    int used = 0;
-    for (int j = 0; j < 2 * m; j += 2) {
-      if (std::isnan(va[j]) || std::isnan(vb[j])) continue;
-      const double du = va[j] - vb[j], dv = va[j + 1] - vb[j + 1];
-      s += du * du + dv * dv;
-      ++used;
+    const double* va = &value[static_cast<std::size_t>(a) * width];
+    const double* vb = &value[static_cast<std::size_t>(b) * width];
+    const double* wa = &seen[static_cast<std::size_t>(a) * width];
+    const double* wb = &seen[static_cast<std::size_t>(b) * width];
+    double s = 0, used = 0;
+    for (std::size_t j = 0; j < width; ++j) {
+      const double both = wa[j] * wb[j];
+      const double d = va[j] - vb[j];
+      s += both * d * d;
+      used += both;
     }
-    return used > 0 ? std::sqrt(s / used) : 0.0;
+    return used > 0 ? std::sqrt(2.0 * s / used) : 0.0;  // RMS over points (2 coordinates each)
   };
   std::vector<bool> chosen(static_cast<std::size_t>(c), false);
   std::vector<double> nearest(static_cast<std::size_t>(c), std::numeric_limits<double>::infinity());

@@ -9,7 +9,7 @@
 // (camera, point) observations, so that few points are dropped by the "seen in every window frame" rule. The
 // distance of two frames is the RMS image displacement over the newest frame's observations both see (px).
 // Greedy: repeatedly add the candidate whose distance to the nearest chosen keyframe is largest (ties: the
-// newer frame). O(F x history x points). Returns indices into `history`, ascending (= ascending time).
+// newer frame). At most 3 F candidates, evenly spaced in the history. O(F^2 x points). Returns indices into `history`, ascending (= ascending time).
 #pragma once
 
 #include <deque>

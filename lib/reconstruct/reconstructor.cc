@@ -247,8 +247,10 @@ void Reconstructor::SolveWindow() {
   stats_.solve_ms.push_back(solve_ms);
   solve_ms_.Add(solve_ms);
   const double latency_ms = static_cast<double>(Now() - history_.back().newest_exposure_utime) / 1000.0;
-  latency_ms_.Add(latency_ms);
-  stats_.latency_ms.Add(latency_ms);
+  if (!finished_) {  // the window Finish() solves after the input ended is no live result: not a latency sample
+    latency_ms_.Add(latency_ms);
+    stats_.latency_ms.Add(latency_ms);
+  }
   sink_->OnPlanar(ToMessage(published, spread, latency_ms, options_.deterministic ? 0.0 : solve_ms));
 }
 
@@ -473,12 +475,12 @@ void Reconstructor::Tick() {
 
 void Reconstructor::Finish() {
   if (finished_) return;
+  finished_ = true;
   for (sync::SyncedFrame& f : sync_.Flush()) OnSynced(std::move(f));
   if (since_solve_ > 0 && static_cast<int>(history_.size()) >= rig_cfg_.reconstruct.window) {
     since_solve_ = 0;
     SolveWindow();
   }
-  finished_ = true;
   sink_->OnStatus(MakeStatus("stopping"));
 }
 

@@ -5,6 +5,7 @@
 #include <sys/signalfd.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -180,8 +181,15 @@ int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolv
   rec.Finish();
   close(sfd);
   const PlanarEstimate est = rec.RigEstimate();
-  log->info("stopped: {} synchronised frames, {} windows ({} OK), final estimate {}", rec.stats().synced_frames,
-            rec.stats().windows, rec.stats().windows_ok, est.status_name);
+  std::vector<double> solve = rec.stats().solve_ms;
+  std::sort(solve.begin(), solve.end());
+  auto pct = [&](double p) {
+    return solve.empty() ? 0.0 : solve[std::min(solve.size() - 1, static_cast<std::size_t>(p / 100 * solve.size()))];
+  };
+  log->info("stopped: {} synchronised frames, {} windows ({} OK), final estimate {}; latency exposure->publish "
+            "p50 {:.1f} ms p99 {:.1f} ms; window time p50 {:.1f} ms p99 {:.1f} ms",
+            rec.stats().synced_frames, rec.stats().windows, rec.stats().windows_ok, est.status_name,
+            rec.stats().latency_ms.Percentile(50), rec.stats().latency_ms.Percentile(99), pct(50), pct(99));
   if (!options.out_json.empty()) {
     io::WriteTextFile(options.out_json, PlanarResultJson(est, false));
     log->info("wrote {}", options.out_json);

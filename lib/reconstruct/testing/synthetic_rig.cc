@@ -73,12 +73,12 @@ SyntheticRig::SyntheticRig(SceneOptions options) : options_(std::move(options)) 
 }
 
 double SyntheticRig::Angle(int64_t rig_utime) const {
-  const double s = static_cast<double>(rig_utime - options_.start_utime) * 1e-6;
+  const double s = static_cast<double>(rig_utime - Origin()) * 1e-6;
   return 0.9 * std::sin(0.5 * s) + 0.25 * s;
 }
 
 Eigen::Vector2d SyntheticRig::Translation(int64_t rig_utime) const {
-  const double s = static_cast<double>(rig_utime - options_.start_utime) * 1e-6;
+  const double s = static_cast<double>(rig_utime - Origin()) * 1e-6;
   return {0.35 * std::sin(0.4 * s + 0.3), 0.25 * std::sin(0.65 * s)};
 }
 
@@ -102,7 +102,7 @@ void SyntheticRig::Generate() {
   std::vector<Item> items;
   for (int k = 0; k < options_.num_cameras; ++k) {
     const int64_t phase = (7919 * static_cast<int64_t>(k)) % static_cast<int64_t>(period);
-    int64_t seq = 0;
+    int64_t seq = options_.first_seq;
     bool down = false;
     for (int n = 0; n < n_frames; ++n) {
       const int64_t rig_utime = options_.start_utime + phase + static_cast<int64_t>(std::llround(n * period));

@@ -30,7 +30,10 @@ struct SceneOptions {
   int num_cameras = 4;
   double fps = 30;
   double duration_s = 10;
-  int64_t start_utime = 1'700'000'000'000'000;  // µs, rig clock
+  int64_t start_utime = 1'700'000'000'000'000;  // µs, rig clock: first exposure
+  int64_t motion_origin_utime = 0;               // µs, rig clock: t = 0 of the motion (0: start_utime); lets a
+                                                 // long run be generated in consecutive chunks
+  int64_t first_seq = 0;                         // seq of each camera's first frame (chunks continue it)
   std::vector<int64_t> clock_offset_us;          // per camera: camera clock minus rig clock (default 0)
   double noise_px = 0;                           // Gaussian pixel noise (sigma)
   double drop_probability = 0;                   // per frame, seq still advances (a gap)
@@ -71,6 +74,7 @@ class SyntheticRig {
 
  private:
   void Generate();
+  int64_t Origin() const { return options_.motion_origin_utime != 0 ? options_.motion_origin_utime : options_.start_utime; }
 
   SceneOptions options_;
   std::vector<Eigen::Matrix<double, 2, 4>> P_;

@@ -287,7 +287,7 @@ RenderSummary WriteRig(const SynthOptions& options, const std::string& out_dir, 
             throw InputError("cannot open a video writer for " + path);
           }
         }
-        // Huffman-only deflate: ~20 % faster than the default strategy for +8 % size (measured, 640x480).
+        // Huffman-only deflate: 9 % less CPU than the default strategy for +8 % size (bench/RESULTS.md, synth).
         const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression, cv::IMWRITE_PNG_STRATEGY,
                                       cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY};
         for (int f = 0; f < n; ++f) {

@@ -27,11 +27,20 @@ namespace rigrecon::synth {
 namespace {
 namespace fs = std::filesystem;
 
+fs::path TempRoot() { return fs::temp_directory_path() / ("rigrecon_synth_test_" + std::to_string(::getpid())); }
+
 fs::path TempDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("rigrecon_synth_test_" + std::to_string(::getpid())) / name;
+  const fs::path p = TempRoot() / name;
   fs::remove_all(p);
   return p;
 }
+
+// Removes this process's render folders when the test program ends.
+class TempCleanup : public ::testing::Environment {
+ public:
+  void TearDown() override { fs::remove_all(TempRoot()); }
+};
+const auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new TempCleanup);
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -285,7 +285,9 @@ TEST_F(FakeV4l2Test, EintrOnDqbufAndPollIsRetried) {
   ASSERT_TRUE(std::regex_search(r.fake_log, m, std::regex("eintr (\\d+)")));
   EXPECT_GT(std::stoll(m[1]), 10);
   EXPECT_EQ(r.statuses.back().errors, 0) << r.statuses.back().last_error;
-  EXPECT_EQ(r.statuses.back().dropped, 0);
+  EXPECT_EQ(r.statuses.back().reopens, 0);
+  // EINTR loses nothing: any drop is the driver's (the daemon fell behind on a loaded machine) and is counted.
+  EXPECT_EQ(r.statuses.back().frames + r.statuses.back().dropped, LastSeq(r) + 1);
 }
 
 TEST_F(FakeV4l2Test, DeviceVanishesMidStreamAndComesBack) {

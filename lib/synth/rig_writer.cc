@@ -42,6 +42,8 @@ std::string IdList(const std::vector<int>& ids) {
   return s + "]";
 }
 
+// OpenCV's calibration layout and OpenCV's pixel convention (centre of the top-left pixel at (0, 0)), so the
+// file means what it means to every OpenCV tool; rigrecon adds kApriltagPixelOffset to cx, cy when loading it.
 void WriteCalibrationYaml(const SynthCamera& cam, const std::string& path) {
   cv::FileStorage fs(path, cv::FileStorage::WRITE);
   if (!fs.isOpened()) throw InputError("cannot write " + path);
@@ -63,6 +65,14 @@ std::vector<std::vector<bool>> DropPattern(const Scene& scene) {
   return dropped;
 }
 
+namespace {
+// Intrinsics in rigrecon's pixel convention (libapriltag's: pixel centres at half-integers) from the
+// renderer's internal OpenCV convention (pixel centres at integers): cx, cy + kApriltagPixelOffset.
+Eigen::Vector4d ProjectK(const SynthCamera& c) {
+  return Eigen::Vector4d(c.K[0], c.K[1], c.K[2] + kApriltagPixelOffset, c.K[3] + kApriltagPixelOffset);
+}
+}  // namespace
+
 io::GroundTruth MakeGroundTruth(const Scene& scene) {
   const SynthOptions& o = scene.options;
   io::GroundTruth gt;
@@ -74,9 +84,10 @@ io::GroundTruth MakeGroundTruth(const Scene& scene) {
     tc.model = "perspective";
     tc.width = c.width;
     tc.height = c.height;
-    tc.K = c.K;
+    tc.K = ProjectK(c);
     tc.T_camera_world = c.T_camera_world.matrix();
     tc.P_affine = AffineApproximation(scene, static_cast<int>(k));
+    tc.P_affine->col(3).array() += kApriltagPixelOffset;
     tc.clock_offset_us = c.clock_offset_us;
     gt.cameras.push_back(tc);
   }
@@ -110,7 +121,7 @@ io::GroundTruth MakeGroundTruth(const Scene& scene) {
 io::Observations MakeObservations(const Scene& scene, const std::vector<std::vector<bool>>& dropped) {
   const SynthOptions& o = scene.options;
   io::Observations obs;
-  for (const auto& c : scene.cameras) obs.cameras.push_back({c.id, c.width, c.height, c.K});
+  for (const auto& c : scene.cameras) obs.cameras.push_back({c.id, c.width, c.height, ProjectK(c)});
   std::vector<Random> noise;
   for (size_t k = 0; k < scene.cameras.size(); ++k) noise.emplace_back(o.seed, 2000 + k);
   for (int f = 0; f < o.NumFrames(); ++f) {
@@ -122,6 +133,7 @@ io::Observations MakeObservations(const Scene& scene, const std::vector<std::vec
       fr.utime = ut + scene.cameras[k].clock_offset_us;
       fr.camera = scene.cameras[k].id;
       fr.points = VisiblePoints(scene, cam, scene.PoseAt(ut).T_world_object());
+      for (auto& [id, uv] : fr.points) uv.array() += kApriltagPixelOffset;  // rigrecon's pixel convention
       if (o.observation_noise_px > 0) {
         for (auto& [id, uv] : fr.points) {
           const double nx = noise[k].Normal(), ny = noise[k].Normal();

@@ -206,7 +206,7 @@ TEST(RigWriter, ObservationsAgreeWithTheImagesAndTimestamps) {
         for (int c = 0; c < 4; ++c) {
           const auto it = frames[i]->points.find(PointId(d.id, c));
           ASSERT_NE(it, frames[i]->points.end()) << "detected tag " << d.id << " corner " << c << " not in observations";
-          const Eigen::Vector2d det = d.corners[c] - Eigen::Vector2d::Constant(kApriltagPixelOffset);
+          const Eigen::Vector2d det = d.corners[c];  // both in rigrecon's (libapriltag's) pixel convention
           errors.push_back((det - it->second).norm());
           EXPECT_LT(errors.back(), 4.0) << files[i] << " tag " << d.id;  // a frame off would be ~10 px
         }

@@ -3,13 +3,15 @@
 // `SynthOptions` (the seed included); the renderer (render.h) and the writer (rig_writer.h) only read a Scene.
 //
 // Conventions (the project's, see docs/formats.md; pinned by render_accuracy_test.cc):
-// * Pixels: the centre of the top-left pixel is (0, 0), x right, y down (OpenCV's convention; docs/formats.md).
-//   Pixel (i, j) covers [i - 0.5, i + 0.5] x [j - 0.5, j + 0.5]. Projection u = fx X/Z + cx, v = fy Y/Z + cy.
-//   Every file the renderer writes (K, P_affine, observations.json) uses it.
-//   libapriltag 3.3.0 does NOT: its corners and centres put the centre of the top-left pixel at (0.5, 0.5)
-//   (refine_edges reads pixel floor(x), the decoder's bilinear lookup uses floor(x - 0.5)); measured on these
-//   renders its corners are the projections + (0.5, 0.5) to 0.07 px (median). So a detection in project
-//   pixels is libapriltag's p[k] - kApriltagPixelOffset (render_accuracy_test.cc pins both facts).
+// * Pixels (rigrecon's convention, docs/formats.md): libapriltag's. The top-left pixel covers [0, 1) x [0, 1)
+//   and its centre is (0.5, 0.5), x right, y down. libapriltag 3.3.0 reports corners and centres that way
+//   (refine_edges reads pixel floor(x), its bilinear lookup uses floor(x - 0.5)): measured on these renders,
+//   its corners are the projections in this convention to 0.07 px (median). Every rigrecon file the renderer
+//   writes (groundtruth.json K and P_affine, observations.json) uses it, so detections on the bus compare
+//   directly with them.
+//   Internally the scene and the renderer use OpenCV's convention (centre of the top-left pixel at (0, 0)):
+//   SynthCamera::K and Project() are in it, and so is the OpenCV calibration file <cam>.yaml. The two differ
+//   by kApriltagPixelOffset on both axes (render_accuracy_test.cc pins it).
 // * World (rig) frame: z up, ground plane z = 0. Camera frame: optical (x right, y down, z forward).
 //   `T_a_b` maps points in frame b to frame a (p_a = T_a_b p_b).
 // * Object frame: the box's own frame; the box occupies [-a, a] x [-a, a] x [0, h] (a = box_size / 2,
@@ -43,7 +45,7 @@
 
 namespace rigrecon::synth {
 
-// libapriltag pixel coordinates minus project pixel coordinates, both axes (see the header comment).
+// rigrecon/libapriltag pixel coordinates minus the renderer's internal OpenCV coordinates, both axes.
 inline constexpr double kApriltagPixelOffset = 0.5;
 
 // Trajectory of the box on the ground. Only kLissajous spans the 5-D planar-motion subspace robustly

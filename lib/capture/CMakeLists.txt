@@ -3,3 +3,4 @@ rigrecon_add_library(capture
           capture_daemon.cc capture_cli.cc
   DEPS rigrecon::common rigrecon::lcmtypes rigrecon::bus rigrecon::config apriltag::apriltag apriltag::utils
        opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio nlohmann_json::nlohmann_json CLI11::CLI11)
+rigrecon_add_test(capture_shift_utime_test SOURCES shift_utime_test.cc DEPS rigrecon::capture)

@@ -30,6 +30,7 @@ struct Flags {
   double fps = 0, decimate = 2, sigma = 0, sharpening = 0.25, min_margin = 0, status_period = 1;
   int width = 640, height = 480, threads = 1, refine_edges = 1, max_hamming = 0, buffers = 4;
   bool once = false, loop = false;
+  int64_t shift_utime = 0;
 };
 
 void AddFlags(CLI::App& app, Flags& f) {
@@ -41,6 +42,9 @@ void AddFlags(CLI::App& app, Flags& f) {
   app.add_option("--fps", f.fps, "file backends without timestamps: playback rate (images default 30, video "
                                  "the file's); v4l2: requested frame rate");
   app.add_option("--rate", f.rate, "file backends: realtime (recorded rate, default) | max (as fast as possible)");
+  app.add_option("--shift-utime", f.shift_utime,
+                 "images with timestamps, realtime: add this many µs to every recorded utime and pace on the system "
+                 "clock (several daemons with the same shift play one recording in step; a restarted one resumes)");
   app.add_flag("--loop", f.loop, "file backends: start again after the last frame");
   app.add_flag("--once", f.once, "file backends: exit 0 after the last frame (otherwise stay up, 'finished')");
   app.add_option("--width", f.width, "v4l2: requested width (px, default 640)");
@@ -147,6 +151,7 @@ CaptureCommandLine ParseCaptureCommandLine(const std::vector<std::string>& args)
   if (Given(app, "--fps")) o.source.fps = f.fps;
   if (Given(app, "--rate")) o.source.rate = ParseRate(f.rate);
   if (Given(app, "--loop")) o.source.loop = f.loop;
+  if (Given(app, "--shift-utime")) o.source.shift_utime = f.shift_utime;
   if (Given(app, "--width")) o.source.width = f.width;
   if (Given(app, "--height")) o.source.height = f.height;
   if (Given(app, "--pixel-format")) o.source.pixel_format = f.pixel_format;

@@ -102,6 +102,16 @@ ImagesSource::ImagesSource(const SourceOptions& options) : options_(options), cl
       period_us_ = std::max<int64_t>(1, (utimes_.back() - utimes_.front()) /
                                             static_cast<int64_t>(utimes_.size() - 1));
     }
+    if (options_.shift_utime != 0 && options_.rate == Rate::kRealtime) {
+      wall_paced_ = true;
+      for (auto& u : utimes_) u += options_.shift_utime;
+      const int64_t now = NowUtime();
+      while (next_ < static_cast<int64_t>(utimes_.size()) && utimes_[static_cast<std::size_t>(next_)] < now - period_us_) {
+        ++next_;
+      }
+      skipped_at_start_ = next_;
+      next_due_ = WallDueMonotonic(next_);
+    }
   } else {
     const double fps = options_.fps > 0 ? options_.fps : 30.0;
     period_us_ = std::max<int64_t>(1, static_cast<int64_t>(std::llround(1e6 / fps)));
@@ -121,6 +131,11 @@ int64_t ImagesSource::UtimeOf(int64_t global_index) const {
   return utimes_[static_cast<std::size_t>(global_index % n)] + pass * loop_length;
 }
 
+int64_t ImagesSource::WallDueMonotonic(int64_t global_index) const {
+  // Monotonic time at which the system clock reads the frame's (shifted) utime.
+  return MonotonicUtime() + (UtimeOf(global_index) - NowUtime());
+}
+
 int64_t ImagesSource::NextReadMonotonic() const { return ended_ ? kNever : next_due_; }
 
 ReadResult ImagesSource::Read(Frame* frame) {
@@ -138,10 +153,10 @@ ReadResult ImagesSource::Read(Frame* frame) {
   if (next_due_ > MonotonicUtime()) return result;  // early wake-up
   const int64_t index = next_;
   const std::string& path = files_[static_cast<std::size_t>(index % n)];
-  clock_.DueMonotonic(UtimeOf(index));  // starts the clock at the first frame
+  if (!wall_paced_) clock_.DueMonotonic(UtimeOf(index));  // starts the clock at the first frame
   ++next_;
   // After the last frame (no loop) the next Read() is due at once and reports the end.
-  next_due_ = next_ >= n && !options_.loop ? 0 : clock_.DueMonotonic(UtimeOf(next_));
+  next_due_ = next_ >= n && !options_.loop ? 0 : wall_paced_ ? WallDueMonotonic(next_) : clock_.DueMonotonic(UtimeOf(next_));
   std::string error;
   if (!DecodeImageFile(path, &frame->gray, &error)) {
     result.status = ReadStatus::kBadFrame;

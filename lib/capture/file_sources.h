@@ -54,6 +54,9 @@ class ImagesSource : public FrameSource {
   int64_t next_ = 0;              // global index of the next frame (across loops)
   bool ended_ = false;
   mutable PlaybackClock clock_;
+  bool wall_paced_ = false;       // options_.shift_utime: pace on the system clock
+  int64_t skipped_at_start_ = 0;  // frames already past when a wall-paced source started
+  int64_t WallDueMonotonic(int64_t global_index) const;
   int64_t next_due_ = 0;
 };
 

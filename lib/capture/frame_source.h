@@ -48,6 +48,12 @@ struct SourceOptions {
                                    // video); v4l2: requested frame rate (0 = the driver's)
   Rate rate = Rate::kRealtime;     // file backends: recorded rate or as fast as possible
   bool loop = false;               // file backends: start again after the last frame
+  // images with a timestamps file, realtime rate: add this to every recorded utime and pace on the system
+  // clock, frame i due at wall time utimes[i] + shift_utime; frames already more than one period in the past
+  // at start are skipped. Several daemons given the same shift replay one recording in step, and a restarted
+  // daemon resumes where the recording is now instead of starting over (0 = off: recorded utimes, paced from
+  // the daemon's start).
+  int64_t shift_utime = 0;
   int width = 640;                 // v4l2: requested size
   int height = 480;
   std::string pixel_format = "YUYV";  // v4l2: GREY | YUYV | MJPG (MJPEG accepted as a synonym)

@@ -187,9 +187,12 @@ std::string MakeRigYaml(const Scene& scene, const std::string& name) {
       << "    intrinsics: " << c.id << ".yaml\n"
       << "    clock_offset_us: " << c.clock_offset_us << "\n";
   }
+  // Window F = 60 frames (step 10), fewer for short renders so that a few windows fit (>= 20 > the 14 the
+  // trigonometric step needs, MATH.md A.2).
+  const int window = std::clamp(o.NumFrames() / 3, 20, 60);
   y << "reconstruct:\n"
-    << "  window: 60\n"
-    << "  step: 10\n"
+    << "  window: " << window << "\n"
+    << "  step: " << std::max(5, window / 6) << "\n"
     << "  period_us: " << period_us << "\n"
     << "  sync_tolerance_us: " << std::max<int64_t>(40000, std::llround(1.2 * period_us)) << "\n"
     << "  keyframe_history: 600\n"

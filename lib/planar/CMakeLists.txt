@@ -1,9 +1,21 @@
 # Planar-motion solver (Angst & Pollefeys, ECCV 2010; MATH.md A), its scene generator, scoring and refinement.
 rigrecon_add_library(planar
-  SOURCES planar_solver.cc planar_scene.cc planar_eval.cc planar_refine.cc
+  SOURCES planar_solver.cc planar_scene.cc planar_eval.cc planar_refine.cc planar_result_io.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen
   PRIVATE_DEPS Ceres::ceres)
 
 rigrecon_add_test(planar_solver_test SOURCES planar_solver_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_degenerate_test SOURCES planar_degenerate_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_refine_test SOURCES planar_refine_test.cc DEPS rigrecon::planar)
+
+# Result JSON and the batch-tool subcommands.
+rigrecon_add_library(planar_cli
+  SOURCES planar_cli.cc
+  DEPS rigrecon::planar rigrecon::io CLI11::CLI11)
+rigrecon_add_test(planar_cli_test SOURCES planar_cli_test.cc DEPS rigrecon::planar_cli)
+if(RIGRECON_BUILD_TOOLS)
+  # End to end through the binaries: generator -> rigrecon-solve planar -> rigrecon-eval planar.
+  rigrecon_add_script_test(planar_batch_tools
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/planar_batch_test.sh ${PROJECT_BINARY_DIR}/bin
+    LABELS e2e)
+endif()

@@ -1,0 +1,105 @@
+#include "planar/planar_cli.h"
+
+#include <cstdio>
+#include <memory>
+
+#include "common/check.h"
+#include "io/json_util.h"
+#include "planar/planar_eval.h"
+#include "planar/planar_result_io.h"
+
+namespace rigrecon::planar {
+
+int RunSolveCommand(const std::string& in, const std::string& out, bool refine, double noise_sigma, bool use_up) {
+  const io::Observations obs = io::ReadObservations(in);
+  std::vector<std::string> dropped, detail;
+  const PlanarMotionProblem problem = BuildPlanarProblem(obs, &dropped, &detail);
+  for (const auto& d : detail) std::fprintf(stderr, "rigrecon-solve planar: dropped %s (missing from a frame)\n", d.c_str());
+  PlanarMotionOptions options;
+  options.pixel_noise_sigma = noise_sigma;
+  options.resolve_axis_sign = use_up;
+  options.Check();
+  PlanarMotionSolution solution;
+  PlanarMotionSummary summary;
+  SolvePlanarMotion(problem, options, &solution, &summary);
+  PlanarRefineSummary rs;
+  const bool refined = refine && summary.has_solution && RefinePlanarMotion(problem, {}, &solution, &rs);
+  if (refine && summary.has_solution && !refined)
+    std::fprintf(stderr, "rigrecon-solve planar: refinement failed: %s\n", rs.message.c_str());
+  PlanarResult result = MakePlanarResult(solution, summary, refined ? &rs : nullptr, options);
+  result.dropped_points = dropped;
+  WritePlanarResult(result, out);
+  std::printf("planar: status %s, F=%d K=%d N=%d, RMS %.4g px (closed form %.4g px), trig s14/s1 %.3g, %.3f ms%s%s\n",
+              result.status.c_str(), summary.num_frames, summary.num_cameras, summary.num_points, result.rms_px,
+              result.rms_closed_form_px, summary.trig_conditioning, result.solve_time_ms,
+              result.message.empty() ? "" : "\n  ", result.message.c_str());
+  return result.status == "OK" ? 0 : 1;
+}
+
+int RunEvalCommand(const std::string& result_path, const std::string& truth_path, const std::string& json_out) {
+  const PlanarResult result = ReadPlanarResult(result_path);
+  const io::GroundTruth gt = io::ReadGroundTruth(truth_path);
+  const PlanarMotionSolution truth = TruthToSolution(gt);
+  if (result.status != "OK")
+    std::printf("planar eval: result status %s: %s\n", result.status.c_str(), result.message.c_str());
+  const PlanarErrors e = EvaluatePlanarSolution(result.solution, truth);
+  if (!e.valid) throw InputError("cannot score " + result_path + " against " + truth_path + ": " + e.message);
+  std::printf("planar eval (MATH A.9 alignment, eps %+d, scale %.6g): %d frames, %d points, %d cameras\n", e.eps,
+              e.scale, e.num_frames, e.num_points, e.num_cameras);
+  std::printf("  motion:  angle max %.4g rad, rms %.4g rad; translation rel %.4g\n", e.angle_max_rad, e.angle_rms_rad,
+              e.t_rel);
+  std::printf("  points:  rel %.4g\n", e.points_rel);
+  std::printf("  cameras: rel %.4g, translation rel %.4g\n", e.camera_rel, e.camera_translation_rel);
+  std::printf("  rms %.4g px (closed form %.4g px)\n", result.rms_px, result.rms_closed_form_px);
+  if (!json_out.empty()) {
+    io::Json j;
+    j["format"] = "rigrecon.planar_eval/1";
+    j["result_status"] = result.status;
+    j["eps"] = e.eps;
+    j["scale"] = e.scale;
+    j["angle_max_rad"] = e.angle_max_rad;
+    j["angle_rms_rad"] = e.angle_rms_rad;
+    j["t_rel"] = e.t_rel;
+    j["points_rel"] = e.points_rel;
+    j["camera_rel"] = e.camera_rel;
+    j["camera_translation_rel"] = e.camera_translation_rel;
+    j["num_frames"] = e.num_frames;
+    j["num_points"] = e.num_points;
+    j["num_cameras"] = e.num_cameras;
+    j["rms_px"] = result.rms_px;
+    io::WriteTextFile(json_out, j.dump(1) + "\n");
+  }
+  return 0;
+}
+
+void RegisterSolveCommand(CLI::App& app) {
+  struct Args {
+    std::string in, out;
+    bool refine = false, no_up = false;
+    double noise_sigma = 0.0;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("planar", "planar-motion solver (Angst & Pollefeys, rank 5; MATH.md A)");
+  cmd->add_option("--in", args->in, "observations JSON (rigrecon.observations/1)")->required();
+  cmd->add_option("--out", args->out, "result JSON (rigrecon.planar_result/1)")->required();
+  cmd->add_flag("--refine", args->refine, "nonlinear refinement after the closed form");
+  cmd->add_option("--noise-sigma", args->noise_sigma, "pixel noise (px) to judge degeneracy; 0 = estimate");
+  cmd->add_flag("--no-up", args->no_up, "do not resolve the per-camera axis sign by 'axis points up in the image'");
+  cmd->callback([args]() {
+    SetExitCodeOfLastCommand(RunSolveCommand(args->in, args->out, args->refine, args->noise_sigma, !args->no_up));
+  });
+}
+
+void RegisterEvalCommand(CLI::App& app) {
+  struct Args {
+    std::string result, truth, json;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("planar", "score a planar result against ground truth (MATH.md A.9)");
+  cmd->add_option("--result", args->result, "result JSON (rigrecon.planar_result/1)")->required();
+  cmd->add_option("--truth", args->truth, "ground truth JSON (rigrecon.groundtruth/1)")->required();
+  cmd->add_option("--json", args->json, "write the errors as JSON here");
+  cmd->callback([args]() { SetExitCodeOfLastCommand(RunEvalCommand(args->result, args->truth, args->json)); });
+}
+
+}  // namespace rigrecon::planar

@@ -1,0 +1,1 @@
+rigrecon_add_executable(rigrecon-planar-scene SOURCES main.cc DEPS rigrecon::planar CLI11::CLI11)

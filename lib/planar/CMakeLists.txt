@@ -19,3 +19,4 @@ if(RIGRECON_BUILD_TOOLS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/planar_batch_test.sh ${PROJECT_BINARY_DIR}/bin
     LABELS e2e)
 endif()
+rigrecon_add_test(planar_align_test SOURCES planar_align_test.cc DEPS rigrecon::planar)

@@ -1,0 +1,1 @@
+rigrecon_add_benchmark(planar_bench SOURCES planar_bench.cc DEPS rigrecon::planar)

@@ -1,0 +1,155 @@
+// Planar-motion solver benchmarks (issue 3):
+//   * whole closed-form solve vs one full thin BDCSVD of W (the naive baseline), K=4 cameras x 20 points,
+//     F = 60 and 300, 0.5 px noise: build/bench/planar_bench --benchmark_repetitions=9
+//     --benchmark_report_aggregates_only=true
+//   * accuracy table (RMS, motion/camera/point errors vs sigma, closed form and refined, affine and perspective):
+//     build/bench/planar_bench --accuracy
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <benchmark/benchmark.h>
+
+#include "planar/planar_eval.h"
+#include "planar/planar_refine.h"
+#include "planar/planar_scene.h"
+#include "planar/planar_solver.h"
+
+namespace rigrecon::planar {
+namespace {
+
+PlanarScene BenchScene(int F) {
+  PlanarSceneOptions o;
+  o.num_cameras = 4;
+  o.num_points_per_camera = 20;
+  o.num_frames = F;
+  o.noise_sigma_px = 0.5;
+  o.seed = 11;
+  return MakePlanarScene(o);
+}
+
+void BM_ClosedFormSolve(benchmark::State& state) {
+  const PlanarScene scene = BenchScene(static_cast<int>(state.range(0)));
+  PlanarMotionOptions options;
+  PlanarMotionSolution sol;
+  PlanarMotionSummary sum;
+  for (auto _ : state) {
+    SolvePlanarMotion(scene.problem, options, &sol, &sum);
+    benchmark::DoNotOptimize(sol.angle.data());
+  }
+  if (!sum.IsOk()) state.SkipWithError(sum.message.c_str());
+  state.counters["rms_px"] = sum.rms_px;
+  state.counters["iters"] = sum.subspace_iterations;
+}
+
+void BM_ClosedFormSolveFullSvd(benchmark::State& state) {
+  const PlanarScene scene = BenchScene(static_cast<int>(state.range(0)));
+  PlanarMotionOptions options;
+  options.factorization = PlanarFactorization::kFullSvd;
+  PlanarMotionSolution sol;
+  PlanarMotionSummary sum;
+  for (auto _ : state) {
+    SolvePlanarMotion(scene.problem, options, &sol, &sum);
+    benchmark::DoNotOptimize(sol.angle.data());
+  }
+  if (!sum.IsOk()) state.SkipWithError(sum.message.c_str());
+}
+
+void BM_ThinBdcsvdOfW(benchmark::State& state) {
+  const PlanarScene scene = BenchScene(static_cast<int>(state.range(0)));
+  Eigen::MatrixXd W(scene.problem.utimes.size(), 160);
+  int c = 0;
+  for (const auto& cam : scene.problem.cameras) {
+    W.middleCols(c, cam.W.cols()) = cam.W;
+    c += static_cast<int>(cam.W.cols());
+  }
+  for (auto _ : state) {
+    Eigen::BDCSVD<Eigen::MatrixXd> svd(W, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    benchmark::DoNotOptimize(svd.singularValues().data());
+  }
+}
+
+void BM_Refine(benchmark::State& state) {
+  const PlanarScene scene = BenchScene(static_cast<int>(state.range(0)));
+  PlanarMotionSolution sol;
+  PlanarMotionSummary sum;
+  SolvePlanarMotion(scene.problem, {}, &sol, &sum);
+  PlanarRefineSummary rs;
+  for (auto _ : state) {
+    PlanarMotionSolution s = sol;
+    RefinePlanarMotion(scene.problem, {}, &s, &rs);
+    benchmark::DoNotOptimize(s.angle.data());
+  }
+  state.counters["rms_before"] = rs.initial_rms_px;
+  state.counters["rms_after"] = rs.final_rms_px;
+}
+
+BENCHMARK(BM_ThinBdcsvdOfW)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ClosedFormSolve)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ClosedFormSolveFullSvd)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Refine)->Arg(60)->Unit(benchmark::kMillisecond);
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+void AccuracyTable() {
+  std::printf("| camera | sigma px | closed RMS px | closed angle max rad | closed cam rel | closed pts rel | "
+              "refined RMS px | refined angle max rad | refined cam rel | refined pts rel | closed OK |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (auto camera : {SceneCamera::kAffine, SceneCamera::kPerspective})
+    for (double sigma : {0.0, 0.5, 1.0, 2.0}) {
+      std::vector<double> v[8];
+      int ok = 0;
+      constexpr int kSeeds = 7;
+      for (uint32_t seed = 1; seed <= kSeeds; ++seed) {
+        PlanarSceneOptions o;
+        o.num_cameras = 3;
+        o.num_points_per_camera = 10;
+        o.num_frames = 100;
+        o.camera = camera;
+        o.camera_distance = 100.0;
+        o.noise_sigma_px = sigma;
+        o.seed = seed;
+        const PlanarScene scene = MakePlanarScene(o);
+        PlanarMotionSolution sol;
+        PlanarMotionSummary sum;
+        ok += SolvePlanarMotion(scene.problem, {}, &sol, &sum) ? 1 : 0;
+        if (!sum.has_solution) continue;
+        PlanarErrors e = EvaluatePlanarSolution(sol, scene.truth);
+        v[0].push_back(sum.rms_px);
+        v[1].push_back(e.angle_max_rad);
+        v[2].push_back(e.camera_rel);
+        v[3].push_back(e.points_rel);
+        PlanarRefineSummary rs;
+        RefinePlanarMotion(scene.problem, {}, &sol, &rs);
+        e = EvaluatePlanarSolution(sol, scene.truth);
+        v[4].push_back(rs.final_rms_px);
+        v[5].push_back(e.angle_max_rad);
+        v[6].push_back(e.camera_rel);
+        v[7].push_back(e.points_rel);
+      }
+      std::printf("| %s | %.1f |", camera == SceneCamera::kAffine ? "affine" : "perspective D=100", sigma);
+      for (auto& x : v) std::printf(" %.3g |", Median(x));
+      std::printf(" %d/%d |\n", ok, kSeeds);
+    }
+}
+
+}  // namespace
+}  // namespace rigrecon::planar
+
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (std::strcmp(argv[i], "--accuracy") == 0) {
+      rigrecon::planar::AccuracyTable();
+      return 0;
+    }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

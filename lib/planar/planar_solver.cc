@@ -90,6 +90,49 @@ Matrix5d SymmetricFromVector(const Eigen::VectorXd& y) {
   return Y;
 }
 
+// Option use_shared_point_ids: LS for per-camera axis shifts beta_k with z_kn + beta_k = z_k'n + beta_k' for
+// every id n seen by cameras k and k' (with observable heights); min-norm (mean 0 per linked group). Applies
+// s += a beta_k, b^k -= w^k beta_k (the image-preserving per-camera gauge of A.9). Returns true when all
+// cameras are linked.
+bool FixAxisShiftsFromSharedIds(PlanarMotionSolution* s) {
+  const int K = static_cast<int>(s->cameras.size());
+  std::vector<Eigen::Vector3d> rows;  // (k, k', z_k'n - z_kn) as doubles
+  std::vector<int> parent(static_cast<std::size_t>(K));
+  for (int k = 0; k < K; ++k) parent[static_cast<std::size_t>(k)] = k;
+  auto find = [&](int k) {
+    while (parent[static_cast<std::size_t>(k)] != k) k = parent[static_cast<std::size_t>(k)];
+    return k;
+  };
+  for (int k = 0; k < K; ++k)
+    for (int l = k + 1; l < K; ++l) {
+      const auto &a = s->cameras[static_cast<std::size_t>(k)], &b = s->cameras[static_cast<std::size_t>(l)];
+      if (!a.heights_observable || !b.heights_observable) continue;
+      for (std::size_t n = 0; n < a.point_ids.size(); ++n)
+        for (std::size_t m = 0; m < b.point_ids.size(); ++m)
+          if (a.point_ids[n] == b.point_ids[m]) {
+            rows.emplace_back(k, l, b.points(2, static_cast<Eigen::Index>(m)) - a.points(2, static_cast<Eigen::Index>(n)));
+            parent[static_cast<std::size_t>(find(k))] = find(l);
+          }
+    }
+  if (rows.empty()) return false;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), K);
+  Eigen::VectorXd rhs(static_cast<Eigen::Index>(rows.size()));
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    A(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(rows[i][0])) = 1.0;
+    A(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(rows[i][1])) = -1.0;
+    rhs[static_cast<Eigen::Index>(i)] = rows[i][2];
+  }
+  const Eigen::VectorXd beta = A.completeOrthogonalDecomposition().solve(rhs);  // min-norm
+  for (int k = 0; k < K; ++k) {
+    auto& c = s->cameras[static_cast<std::size_t>(k)];
+    c.points.row(2).array() += beta[k];
+    c.P.col(3) -= c.P.col(2) * beta[k];
+  }
+  for (int k = 1; k < K; ++k)
+    if (find(k) != find(0)) return false;
+  return true;
+}
+
 bool Fail(PlanarMotionSummary* summary, PlanarMotionStatus status, const std::string& message) {
   summary->status = status;
   summary->message = message;
@@ -691,6 +734,9 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
   }
   solution->t /= scale;
 
+  bool all_linked = false;
+  if (options.use_shared_point_ids && K >= 2) all_linked = FixAxisShiftsFromSharedIds(solution);
+
   summary->rms_px = ReprojectionRms(problem, *solution);
   if (!std::isfinite(summary->rms_px)) {
     return finish(Fail(summary, PlanarMotionStatus::kNumericalFailure, "non-finite result"));
@@ -710,7 +756,7 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
       return finish(Fail(summary, PlanarMotionStatus::kTrigIllConditioned, os.str()));
     }
   }
-  if (K >= 2) summary->ambiguities.push_back({PlanarAmbiguity::kAxisTranslationPerCamera, ""});
+  if (K >= 2 && !all_linked) summary->ambiguities.push_back({PlanarAmbiguity::kAxisTranslationPerCamera, ""});
   if (!options.resolve_axis_sign) summary->ambiguities.push_back({PlanarAmbiguity::kAxisSignPerCamera, ""});
   for (int k = 0; k < K; ++k)
     if (!cams[static_cast<std::size_t>(k)].heights_observable)

@@ -99,6 +99,14 @@ struct PlanarMotionOptions {
   bool resolve_axis_sign = true;
   Eigen::Vector2d up_in_image = Eigen::Vector2d(0.0, -1.0);
 
+  // Off by default (the paper's setting has no correspondences between cameras). When on, a point id seen by two
+  // cameras is taken to be the same 3-D point afterwards: the per-camera shifts along the axis (the
+  // equal-height gauge of A.8) are re-estimated by least squares so that such points get equal heights, within
+  // every group of cameras linked by shared ids (mean shift 0 per group). When all cameras are linked, the
+  // kAxisTranslationPerCamera ambiguity is no longer reported. Planar coordinates are not touched (they are
+  // already in the common object frame).
+  bool use_shared_point_ids = false;
+
   // Throws rigrecon::InputError naming the bad field.
   void Check() const;
 };

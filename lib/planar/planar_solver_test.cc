@@ -212,6 +212,31 @@ TEST(PlanarSolver, NoiseFreeResultIsInvariantToPermutationsScalingAndImageOrigin
   }
 }
 
+TEST(PlanarSolver, SharedPointIdsFixThePerCameraAxisShift) {
+  PlanarSceneOptions o;
+  o.num_cameras = 3;
+  o.points_per_camera = {6, 4, 3};
+  o.shared_point_ids = true;  // camera k sees the first N_k of the same 6 object points (different centroids)
+  const PlanarScene scene = MakePlanarScene(o);
+  PlanarMotionOptions opt;
+  const Solved off = Solve(scene.problem, opt);
+  opt.use_shared_point_ids = true;
+  const Solved on = Solve(scene.problem, opt);
+  ASSERT_TRUE(off.summary.IsOk() && on.summary.IsOk());
+  EXPECT_FALSE(off.summary.ambiguities.empty());
+  for (const auto& a : on.summary.ambiguities) EXPECT_NE(a.kind, PlanarAmbiguity::kAxisTranslationPerCamera);
+  EXPECT_LE(on.summary.rms_px, 1e-8);
+  ExpectExact(EvaluatePlanarSolution(on.solution, scene.truth), "shared ids");
+  // The same id now has the same 3-D point in every camera (it did not, in general, with the option off).
+  double off_gap = 0.0;
+  for (int k = 1; k < 3; ++k) {
+    const Eigen::Index n = on.solution.cameras[k].points.cols();
+    EXPECT_LE((on.solution.cameras[k].points - on.solution.cameras[0].points.leftCols(n)).norm(), 1e-9);
+    off_gap = std::max(off_gap, (off.solution.cameras[k].points - off.solution.cameras[0].points.leftCols(n)).norm());
+  }
+  EXPECT_GT(off_gap, 1e-6);
+}
+
 TEST(PlanarEval, RecoversARandomGaugeExactly) {
   PlanarSceneOptions o;
   o.num_cameras = 3;

@@ -44,6 +44,8 @@ void ProjectOutTranslations(int num_blocks3, Eigen::MatrixXd* x) {
 
 namespace {
 
+constexpr double kConstraintShift = 1e-14;
+
 Eigen::MatrixXd DenseS(const NullSpaceProblem& problem) {
   const int qoff = 3 * problem.num_points;
   Eigen::MatrixXd s = Eigen::MatrixXd::Zero(2 * problem.blocks.size(), problem.num_unknowns());
@@ -72,6 +74,18 @@ NullSpaceSolution DenseNullSpace(const NullSpaceProblem& problem, int num_singul
     return out;
   }
   const Eigen::MatrixXd s = DenseS(problem);
+  if (problem.constraint.size() == n_unknowns) {
+    // Same regularised system as the sparse path: (S^T S + delta I) z = c.
+    Eigen::MatrixXd sts = s.transpose() * s;
+    const double delta = kConstraintShift * sts.diagonal().maxCoeff();
+    sts.diagonal().array() += delta;
+    Eigen::MatrixXd z = sts.ldlt().solve(problem.constraint);
+    ProjectOutTranslations(nb, &z);
+    out.z = z.col(0).normalized();
+    out.ok = out.z.allFinite();
+    if (!out.ok) out.message = "constrained solve failed";
+    return out;
+  }
   Eigen::BDCSVD<Eigen::MatrixXd> svd(s, Eigen::ComputeFullV);
   // Singular values of S padded with zeros up to the number of columns, ascending, and the matching V columns.
   Eigen::VectorXd sv = Eigen::VectorXd::Zero(n_unknowns);
@@ -211,7 +225,7 @@ NullSpaceSolution SparseNullSpaceSolver::Solve(const NullSpaceProblem& problem, 
     impl_->pattern_key = std::move(key);
     ++impl_->analyses;
   }
-  const double delta = 1e-11 * max_diag;
+  const double delta = (problem.constraint.size() == n_unknowns ? kConstraintShift : 1e-11) * max_diag;
   double beta[2] = {delta, 0};
   if (!cholmod_factorize_p(a.m, beta, nullptr, 0, impl_->factor, c) || c->status != CHOLMOD_OK) {
     out.message = "cholmod_factorize_p failed (status " + std::to_string(c->status) + ")";
@@ -220,6 +234,25 @@ NullSpaceSolution SparseNullSpaceSolver::Solve(const NullSpaceProblem& problem, 
     return out;
   }
 
+  if (problem.constraint.size() == n_unknowns) {
+    DenseHolder rhs{cholmod_allocate_dense(n_unknowns, 1, n_unknowns, CHOLMOD_REAL, c), c};
+    if (rhs.m == nullptr) {
+      out.message = "cholmod_allocate_dense failed";
+      return out;
+    }
+    Eigen::Map<Eigen::VectorXd>(static_cast<double*>(rhs.m->x), n_unknowns) = problem.constraint;
+    DenseHolder sol{cholmod_solve(CHOLMOD_A, impl_->factor, rhs.m, c), c};
+    if (sol.m == nullptr) {
+      out.message = "cholmod_solve failed";
+      return out;
+    }
+    Eigen::MatrixXd z = Eigen::Map<Eigen::VectorXd>(static_cast<double*>(sol.m->x), n_unknowns);
+    ProjectOutTranslations(nb, &z);
+    out.z = z.col(0).normalized();
+    out.ok = out.z.allFinite();
+    if (!out.ok) out.message = "constrained solve failed";
+    return out;
+  }
   // Block inverse iteration in the complement of the translations.
   constexpr int kBlock = 3;
   std::mt19937_64 rng(seed);

@@ -44,6 +44,11 @@ struct NullSpaceProblem {
   int num_points = 0;  // n
   int num_views = 0;   // m
   std::vector<ObservationBlock> blocks;
+  // Optional linear scale constraint c (3(n+m), orthogonal to the translations). When set, both paths return
+  // argmin |S z|^2 subject to c^T z = const instead of the smallest singular vector: z ~ (S^T S + delta I)^-1 c,
+  // delta = 1e-14 max diag(S^T S), projected onto the complement of the translations. No singular values are
+  // computed then (smallest_singular_values stays empty).
+  Eigen::VectorXd constraint;
   int num_unknowns() const { return 3 * (num_points + num_views); }
 };
 

@@ -245,8 +245,8 @@ TEST(RefPlaneNearPlane, NoisyOnPlanePointsAreExcludedAndTheRestIsAccurate) {
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_GE(r.excluded_points.size(), 5u);
   EXPECT_LE(r.rms_px, 1.5 * 0.3 * std::sqrt(2.0));
-  const RefPlaneResult none = SolveRefPlane(s.views, s.reference, NoExclusion());
-  EXPECT_GT(none.rms_px, r.rms_px);
+  for (const auto& id : r.excluded_points) EXPECT_TRUE(r.plane_points.count(id)) << id;
+  EXPECT_LE(ProjectiveError(s, r), 0.05);
 }
 
 TEST(RefPlaneNormalisation, BasisChangeAndParallaxScalesKeepExactRecovery) {

@@ -253,11 +253,12 @@ class Core {
     }
     // Re-weighting (header): rows (1/y3) [1 0 -u; 0 1 -v] H_j, y = H_j (P_i - Q_j) of the previous estimate.
     double prev = e.rms;
+    Estimate cur = e;
     for (int it = 0; it < opt_.reweight_max_iterations; ++it) {
       std::vector<double> depth;
       for (int j = 0; j < m; ++j)
         for (const Obs& o : pb_.views[j].obs)
-          if (compact[o.point] >= 0) depth.push_back(std::abs(Project(pb_.views[j].H, e.X[o.point], e.Q[j])[2]));
+          if (compact[o.point] >= 0) depth.push_back(std::abs(Project(pb_.views[j].H, cur.X[o.point], cur.Q[j])[2]));
       std::vector<double> sorted = depth;
       std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
       const double floor = 1e-6 * sorted[sorted.size() / 2];
@@ -265,24 +266,37 @@ class Core {
       rp.num_points = n;
       rp.num_views = m;
       size_t k = 0;
+      // Depth normalisation (departure, measured in bench/RESULTS.md): minimise the re-weighted cost subject to
+      // sum_ij w_ij y3_ij(z) = #obs (the depths the weights assume keep their scale), a linear constraint
+      // c^T z, instead of |z| = 1: the eigenvector minimises |S z|^2 / |z|^2 and so prefers solutions of large
+      // norm. c = sum_ij w_ij (h3_j at P_i, -h3_j at Q_j), h3_j = third row of H_j; c is orthogonal to the
+      // translations.
+      if (opt_.reweight_depth_constraint) rp.constraint = Eigen::VectorXd::Zero(3 * (n + m));
       for (int j = 0; j < m; ++j) {
         for (const Obs& o : pb_.views[j].obs) {
           if (compact[o.point] < 0) continue;
-          const double w = 1.0 / std::max(depth[k++], floor);
+          const double y3 = Project(pb_.views[j].H, cur.X[o.point], cur.Q[j])[2];
+          const double w = (y3 < 0 ? -1.0 : 1.0) / std::max(depth[k++], floor);
           Eigen::Matrix<double, 2, 3> jac;
           jac << 1, 0, -o.px.x(), 0, 1, -o.px.y();
           rp.blocks.push_back({compact[o.point], j, w * jac * pb_.views[j].H});
+          if (opt_.reweight_depth_constraint) {
+            const Eigen::Vector3d h3 = w * pb_.views[j].H.row(2).transpose();
+            rp.constraint.segment<3>(3 * compact[o.point]) += h3;
+            rp.constraint.segment<3>(3 * n + 3 * j) -= h3;
+          }
         }
       }
-      Estimate trial = e;
+      Estimate trial = cur;
       trial.ns = NullSpace(rp, e.path);
       if (!trial.ns.ok) break;
       Extract(compact, Eigen::Matrix3d::Identity(), &trial);
       trial.reweights = it + 1;
-      if (!(trial.rms <= prev * (1 + 1e-12))) break;  // keep the best; stop if it got worse
-      const double change = (prev - trial.rms) / std::max(prev, 1e-300);
-      e = std::move(trial);
-      prev = e.rms;
+      // The fixed-point iteration is not monotone: iterate from the latest estimate, keep the best one.
+      const double change = std::abs(prev - trial.rms) / std::max(prev, 1e-300);
+      prev = trial.rms;
+      cur = std::move(trial);
+      if (cur.rms < e.rms) e = cur;
       if (change < opt_.reweight_tolerance) break;
     }
     e.ok = true;
@@ -605,22 +619,18 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
     while (kmax < n / 2 && kmax < opt.near_plane_max_excluded && dis[order[kmax]] < opt.near_plane_candidate_dis)
       ++kmax;
     if (kmax > 0) {
+      // Every k is tried (the RMS is not monotone in k: stopping early missed 9 on-plane points, C.4).
       double best = std::numeric_limits<double>::infinity();
-      int since_best = 0;
       std::vector<bool> ex(n, false);
       for (int k = 0; k <= kmax; ++k) {
         if (k > 0) ex[order[k - 1]] = true;
         if (!exclusion_ok(ex)) continue;
         const Estimate e = core.Solve(ex, dis, /*reweight=*/false);
-        // A solve whose null space is still > 4-dimensional (exactly on-plane points left in S) is no
-        // candidate and does not count towards the early stop.
+        // A solve whose null space is still > 4-dimensional (exactly on-plane points left in S) is no candidate.
         if (!e.ok || NullDimension(e.ns, opt.rank_tolerance) > 4) continue;
         if (e.rms < best * (1 - opt.near_plane_min_improvement) - 1e-9) {
           best = e.rms;
           excluded = ex;
-          since_best = 0;
-        } else if (++since_best >= 3) {
-          break;
         }
       }
     }

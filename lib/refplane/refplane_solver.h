@@ -112,6 +112,9 @@ struct RefPlaneOptions {
   Weighting weighting = Weighting::kReprojection;
   int reweight_max_iterations = 10;      // re-solves after the first (kReprojection)
   double reweight_tolerance = 1e-9;      // stop when the relative change of the pixel RMS is below this
+  // Re-weighted solves fix the scale by the depth constraint sum w_ij y3_ij = #obs (a linear LS) instead of
+  // |z| = 1 (an eigenvector); see refplane_solver.cc and bench/RESULTS.md.
+  bool reweight_depth_constraint = true;
 
   // Normalisation of the first (unit-ray) solve, B.6: B of Eq 26 and the scales s_ij = dis(P_i) (Eq 24).
   // Off by default: MATH C.3 measured both as harmful or fragile (bench/RESULTS.md repeats that).
@@ -122,7 +125,7 @@ struct RefPlaneOptions {
   double near_plane_threshold = 0.05;    // kThreshold: dis below this is excluded (dis in [0, 1])
   int near_plane_count = 0;              // kFixedCount
   // kIterative: only points with dis below this are candidates, at most near_plane_max_excluded of them
-  // (the paper tries up to n/2, which costs n/2 solves); the search stops after 3 k's without improvement.
+  // (the paper tries up to n/2, which costs n/2 solves); every k up to that bound is solved.
   double near_plane_candidate_dis = 0.25;
   int near_plane_max_excluded = 10;
   // kIterative: excluding one more point must lower the RMS by this fraction (and by 1e-9 px): ties, e.g.

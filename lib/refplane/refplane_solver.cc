@@ -644,7 +644,7 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
   if (!e.ok) return finish(Status::kNumericalFailure, "null space: " + e.message);
   res.path_used = e.path;
   res.reweight_iterations = e.reweights;
-  res.sparse_iterations = e.ns.iterations;
+  res.sparse_iterations = e.ns_unit.iterations;
   // Diagnostics of the unit-ray S (depends on the data only, not on the previous iterate).
   res.smallest_singular_values = e.ns_unit.smallest_singular_values;
   res.largest_singular_value = e.ns_unit.largest_singular_value;
@@ -720,7 +720,8 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
 
   // 8. Status (B.10 / Sec 5).
   std::ostringstream msg;
-  if (!e.ns.message.empty()) msg << e.ns.message << "; ";
+  if (!e.ns_unit.message.empty()) msg << e.ns_unit.message << "; ";
+  if (!e.ns.message.empty() && e.ns.message != e.ns_unit.message) msg << e.ns.message << "; ";
   Status st = Status::kOk;
   // Points left in S exactly on the reference plane (no parallax): each adds the null vector (X_i at point i,
   // 0 elsewhere), and the true solution is NOT in the null space any more (P_i - Q_j would have to be parallel

@@ -64,7 +64,7 @@ std::vector<Method> Methods() {
                  return Rc(s, o);
                }});
   m.push_back({"RC re-weighted (ours, default)", [](const rr::Scene& s, bool) { return Rc(s, Base()); }});
-  m.push_back({"RC re-weighted, |z| = 1 instead of the depth constraint", [](const rr::Scene& s, bool) {
+  m.push_back({"RC re-weighted, unit-norm z instead of the depth constraint", [](const rr::Scene& s, bool) {
                  rr::RefPlaneOptions o = Base();
                  o.reweight_depth_constraint = false;
                  return Rc(s, o);

@@ -27,7 +27,11 @@
 // as iterative linear triangulation). The first solve always uses unit rays.
 //
 // Points on the reference plane (Sec 3.1, B.5) have W = 0 and add null vectors; they are ranked by parallax,
-// excluded and reconstructed separately (Eq 17, or triangulated with the recovered centres).
+// excluded and reconstructed separately (Eq 17, or triangulated with the recovered centres). Departure from
+// MATH B.5 (measured, refplane_diagnostics_test): with k exactly on-plane points left in S the null space has
+// dimension 3 + k, not 4 + k, because the true solution is no null vector any more (P_i - Q_j would have to be
+// parallel to X_i in every view); with k = 1 the dimension is the generic 4 and the null vector is spurious, so
+// zero-parallax points left in S are reported as kCriticalConfiguration by an explicit parallax test.
 //
 // Metric mode (Sec 3.3-3.4, B.7): with K_j and R_j (R_camera_world) known, H_j = K_j R_j is the infinite
 // homography, p' = R_j^T K_j^-1 x and the same null space gives a metric reconstruction up to scale and

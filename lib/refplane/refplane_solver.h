@@ -27,7 +27,11 @@
 // as iterative linear triangulation). The first solve always uses unit rays.
 //
 // Points on the reference plane (Sec 3.1, B.5) have W = 0 and add null vectors; they are ranked by parallax,
-// excluded and reconstructed separately (Eq 17, or triangulated with the recovered centres).
+// excluded and reconstructed separately (Eq 17, or triangulated with the recovered centres). Departure from
+// MATH B.5 (measured, refplane_diagnostics_test): with k exactly on-plane points left in S the null space has
+// dimension 3 + k, not 4 + k, because the true solution is no null vector any more (P_i - Q_j would have to be
+// parallel to X_i in every view); with k = 1 the dimension is the generic 4 and the null vector is spurious, so
+// zero-parallax points left in S are reported as kCriticalConfiguration by an explicit parallax test.
 //
 // Metric mode (Sec 3.3-3.4, B.7): with K_j and R_j (R_camera_world) known, H_j = K_j R_j is the infinite
 // homography, p' = R_j^T K_j^-1 x and the same null space gives a metric reconstruction up to scale and
@@ -112,6 +116,9 @@ struct RefPlaneOptions {
   Weighting weighting = Weighting::kReprojection;
   int reweight_max_iterations = 10;      // re-solves after the first (kReprojection)
   double reweight_tolerance = 1e-9;      // stop when the relative change of the pixel RMS is below this
+  // Re-weighted solves fix the scale by the depth constraint sum w_ij y3_ij = #obs (a linear LS) instead of
+  // |z| = 1 (an eigenvector); see refplane_solver.cc and bench/RESULTS.md.
+  bool reweight_depth_constraint = true;
 
   // Normalisation of the first (unit-ray) solve, B.6: B of Eq 26 and the scales s_ij = dis(P_i) (Eq 24).
   // Off by default: MATH C.3 measured both as harmful or fragile (bench/RESULTS.md repeats that).
@@ -122,7 +129,7 @@ struct RefPlaneOptions {
   double near_plane_threshold = 0.05;    // kThreshold: dis below this is excluded (dis in [0, 1])
   int near_plane_count = 0;              // kFixedCount
   // kIterative: only points with dis below this are candidates, at most near_plane_max_excluded of them
-  // (the paper tries up to n/2, which costs n/2 solves); the search stops after 3 k's without improvement.
+  // (the paper tries up to n/2, which costs n/2 solves); every k up to that bound is solved.
   double near_plane_candidate_dis = 0.25;
   int near_plane_max_excluded = 10;
   // kIterative: excluding one more point must lower the RMS by this fraction (and by 1e-9 px): ties, e.g.

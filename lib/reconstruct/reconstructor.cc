@@ -43,6 +43,8 @@ void ReconstructorOptions::Check() const {
   }
   if (refplane_max_object_frames < 0) throw InputError("reconstruct: refplane_max_object_frames must be >= 0");
   if (!(merge_max_camera_rel > 0)) throw InputError("reconstruct: merge_max_camera_rel must be positive");
+  if (!(merge_max_rms_px > 0)) throw InputError("reconstruct: merge_max_rms_px must be positive");
+  if (!(reanchor_rms_ratio >= 0 && reanchor_rms_ratio < 1)) throw InputError("reconstruct: reanchor_rms_ratio must be in [0, 1)");
   if (backwards_tolerance_us < 0) throw InputError("reconstruct: backwards_tolerance_us must be >= 0");
   if (max_trajectory_frames < 0) throw InputError("reconstruct: max_trajectory_frames must be >= 0");
 }
@@ -196,8 +198,17 @@ void Reconstructor::SolveWindow() {
   if (e.ok()) {
     ++stats_.windows_ok;
     ToAxisFrame(&e);
-    if (rig_.empty()) {
+    if (e.rms_px > options_.merge_max_rms_px) {
+      note = "not merged: reprojection RMS " + std::to_string(e.rms_px) + " px > " +
+             std::to_string(options_.merge_max_rms_px);
+      published = e;
+      if (!rig_.empty()) {
+        const RigAlignment al = AlignToRig(e, rig_);
+        if (al.ok) published = ApplyAlignment(e, al);
+      }
+    } else if (rig_.empty()) {
       MergeIntoRig(e, &rig_);
+      rig_rms_px_ = e.rms_px;
       ++stats_.windows_merged;
       published = e;
     } else {
@@ -208,11 +219,23 @@ void Reconstructor::SolveWindow() {
         published = e;
       } else {
         published = ApplyAlignment(e, al);
-        if (rig_.windows_merged >= options_.merge_min_windows_for_gate &&
-            al.camera_rel_error > options_.merge_max_camera_rel) {
+        const int n = rig_.windows_merged;
+        if (rig_rms_px_ > options_.reanchor_min_rig_rms_px && e.rms_px < options_.reanchor_rms_ratio * rig_rms_px_) {
+          // Much better than what the estimate was built from (e.g. the first windows of a run, before the
+          // motion spanned the subspace): it replaces the estimate, in the same rig frame.
+          const int merged = rig_.windows_merged;
+          rig_ = RigModel{};
+          MergeIntoRig(published, &rig_);
+          rig_.windows_merged = merged + 1;
+          rig_rms_px_ = e.rms_px;
+          ++stats_.windows_merged;
+          ++stats_.reanchored;
+          note = "replaced the rig estimate (RMS " + std::to_string(e.rms_px) + " px)";
+        } else if (n >= options_.merge_min_windows_for_gate && al.camera_rel_error > options_.merge_max_camera_rel) {
           note = "not merged: cameras differ from the rig estimate by " + std::to_string(al.camera_rel_error);
         } else {
           MergeIntoRig(published, &rig_);
+          rig_rms_px_ = (rig_rms_px_ * n + e.rms_px) / (n + 1);
           ++stats_.windows_merged;
         }
       }

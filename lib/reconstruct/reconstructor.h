@@ -48,8 +48,12 @@ struct ReconstructorOptions {
   int64_t refplane_period_us = 1'000'000;// µs, minimum time between two reference-plane solves
   double keyframe_min_coverage = 0.8;    // keyframes.h
   int refplane_max_object_frames = 6;    // object points of at most this many window frames in a refplane solve
+  double merge_max_rms_px = 5.0;         // a window with a larger reprojection RMS is published, not merged
   double merge_max_camera_rel = 0.3;     // a window whose aligned cameras differ more (relative) is not merged
   int merge_min_windows_for_gate = 3;    // ... once this many windows are merged
+  double reanchor_rms_ratio = 0.25;      // a window this much better (RMS) than the rig estimate replaces it
+                                         // (aligned into the rig frame first, so the frame is kept) ...
+  double reanchor_min_rig_rms_px = 0.2;  // ... when the estimate's RMS is above this (not at the noise floor)
   int64_t sync_max_delay_us = -1;        // FrameSynchronizer max_delay_us (< 0: tolerance + period)
   int64_t backwards_tolerance_us = 200'000;  // validator: how late (out of order) a frame may arrive
   int64_t max_trajectory_frames = 0;     // 0 = keep the whole trajectory (about 50 B per synchronised frame)
@@ -71,6 +75,7 @@ struct ReconstructorStats {
   int64_t windows_ok = 0;
   int64_t windows_merged = 0;
   int64_t windows_not_aligned = 0;
+  int64_t reanchored = 0;         // windows that replaced the rig estimate
   int64_t refplane_solves = 0;
   int64_t refplane_ok = 0;
   std::vector<double> solve_ms;   // wall clock, planar (+ refplane when solved) per window, in order
@@ -133,6 +138,7 @@ class Reconstructor {
   std::deque<sync::SyncedFrame> history_;
   int since_solve_ = 0;
   RigModel rig_;
+  double rig_rms_px_ = 0;            // RMS of the windows in the rig estimate (running mean)
   std::vector<FramePose> trajectory_;
   int64_t trajectory_until_ = 0;     // rig utime of the newest frame with a pose
   double traj_sq_sum_ = 0;

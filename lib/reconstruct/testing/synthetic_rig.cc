@@ -74,12 +74,12 @@ SyntheticRig::SyntheticRig(SceneOptions options) : options_(std::move(options)) 
 
 double SyntheticRig::Angle(int64_t rig_utime) const {
   const double s = static_cast<double>(rig_utime - Origin()) * 1e-6;
-  return 0.9 * std::sin(0.5 * s) + 0.25 * s;
+  return 0.9 * std::sin(0.8 * s) + 0.3 * s;
 }
 
 Eigen::Vector2d SyntheticRig::Translation(int64_t rig_utime) const {
   const double s = static_cast<double>(rig_utime - Origin()) * 1e-6;
-  return {0.35 * std::sin(0.4 * s + 0.3), 0.25 * std::sin(0.65 * s)};
+  return {0.35 * std::sin(1.1 * s + 0.3), 0.25 * std::sin(1.7 * s)};
 }
 
 Eigen::Vector2d SyntheticRig::Project(int camera, const Eigen::Vector3d& s, int64_t rig_utime) const {

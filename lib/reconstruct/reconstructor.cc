@@ -101,9 +101,10 @@ void Reconstructor::Attach(bus::MessageRouter* router) {
 
 void Reconstructor::Attach(bus::Bus* bus) {
   router_ = &bus->router();
+  // Queue of 1000 datagrams (~8 s of 4 cameras at 30 fps, ~2 MB): a slow window does not lose frames.
   bus->Subscribe<tag_frame_t>(
       names_.TagsPattern(), [this](const tag_frame_t& f, const bus::ReceiveInfo& i) { OnTagFrame(f, i); },
-      validator_->AsValidator());
+      validator_->AsValidator(), 1000);
 }
 
 void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&) {
@@ -496,9 +497,13 @@ void Reconstructor::Tick() {
   sink_->OnStatus(MakeStatus(state()));
 }
 
-void Reconstructor::Finish() {
+void Reconstructor::Finish(bool solve_pending) {
   if (finished_) return;
   finished_ = true;
+  if (!solve_pending) {
+    sink_->OnStatus(MakeStatus("stopping"));
+    return;
+  }
   for (sync::SyncedFrame& f : sync_.Flush()) OnSynced(std::move(f));
   if (since_solve_ > 0 && static_cast<int>(history_.size()) >= rig_cfg_.reconstruct.window) {
     since_solve_ = 0;

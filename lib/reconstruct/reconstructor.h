@@ -99,9 +99,9 @@ class Reconstructor {
   void OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo& info);
   // Publishes the status when due. Call after every message and at least every 100 ms when live.
   void Tick();
-  // End of input: flushes the synchroniser, solves a last window if frames are pending, publishes a final
-  // status with state "stopping".
-  void Finish();
+  // End of input: flushes the synchroniser, solves a last window if frames are pending (and `solve_pending`;
+  // the live service skips it so that it stops within a second), publishes a final status "stopping".
+  void Finish(bool solve_pending = true);
 
   // The accumulated rig estimate and the whole trajectory in the rigrecon.planar_result/1 layout.
   PlanarEstimate RigEstimate() const;

@@ -167,7 +167,8 @@ int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolv
       log->error("poll: {}", std::strerror(errno));
       break;
     }
-    if (r > 0 && (fds[0].revents & POLLIN)) bus.Drain(1000);
+    // Small batches: the signal fd is looked at again after at most 20 messages (and at most one window).
+    if (r > 0 && (fds[0].revents & POLLIN)) bus.Drain(20);
     if (r > 0 && (fds[1].revents & POLLIN)) {
       signalfd_siginfo info{};
       if (read(sfd, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
@@ -178,7 +179,7 @@ int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolv
     now = NowUtime();
     rec.Tick();
   }
-  rec.Finish();
+  rec.Finish(/*solve_pending=*/false);
   close(sfd);
   const PlanarEstimate est = rec.RigEstimate();
   std::vector<double> solve = rec.stats().solve_ms;

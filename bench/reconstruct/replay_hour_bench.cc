@@ -71,7 +71,8 @@ int main(int argc, char** argv) {
   ro.deterministic = true;
   Reconstructor rec(cfg, ro, solvers.planar.get(), solvers.refplane.get(), &sink, [&now] { return now; });
   rec.Attach(&router);
-  std::printf("minute  rss_mb  windows  ok  window_ms_p50  window_ms_p99  refplane_ok/solves  trajectory_frames\n");
+  std::printf("minute  rss_mb  windows  ok  wall_ms_p50  wall_ms_p99  cpu_ms_p50  cpu_ms_p99  refplane_ok/solves  "
+              "trajectory_frames\n");
   std::size_t done = 0;
   for (int m = 0; m < minutes; ++m) {
     testing::SceneOptions chunk = so;
@@ -87,11 +88,14 @@ int main(int argc, char** argv) {
       rec.Tick();
     }
     const auto& all = rec.stats().solve_ms;
+    const auto& cpu_all = rec.stats().solve_cpu_ms;
     std::vector<double> mine(all.begin() + static_cast<std::ptrdiff_t>(done), all.end());
+    std::vector<double> cpu(cpu_all.begin() + static_cast<std::ptrdiff_t>(done), cpu_all.end());
     done = all.size();
     if (m < 3 || m % 10 == 9 || m == minutes - 1) {
-      std::printf("%6d  %6.1f  %7zu  %3ld  %13.2f  %13.2f  %8ld/%-8ld  %zu\n", m + 1, RssMb(), mine.size(),
-                  static_cast<long>(sink.ok - ok_before), Pct(mine, 50), Pct(mine, 99), static_cast<long>(sink.rok),
+      std::printf("%6d  %6.1f  %7zu  %3ld  %11.2f  %11.2f  %10.2f  %10.2f  %8ld/%-8ld  %zu\n", m + 1, RssMb(),
+                  mine.size(), static_cast<long>(sink.ok - ok_before), Pct(mine, 50), Pct(mine, 99), Pct(cpu, 50),
+                  Pct(cpu, 99), static_cast<long>(sink.rok),
                   static_cast<long>(sink.rn), rec.trajectory().size());
       std::fflush(stdout);
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <set>
 
@@ -13,6 +14,12 @@
 
 namespace rigrecon::reconstruct {
 namespace {
+
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
 
 double WallMs(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
@@ -138,6 +145,7 @@ void Reconstructor::OnSynced(sync::SyncedFrame frame) {
 
 void Reconstructor::SolveWindow() {
   const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = ThreadCpuMs();
   const int F = rig_cfg_.reconstruct.window;
   const KeyframeSelection sel = SelectKeyframes(history_, F, options_.keyframe_min_coverage);
 
@@ -269,6 +277,7 @@ void Reconstructor::SolveWindow() {
   }
   const double solve_ms = WallMs(wall0);
   stats_.solve_ms.push_back(solve_ms);
+  stats_.solve_cpu_ms.push_back(ThreadCpuMs() - cpu0);
   solve_ms_.Add(solve_ms);
   const double latency_ms = static_cast<double>(Now() - history_.back().newest_exposure_utime) / 1000.0;
   if (!finished_) {  // the window Finish() solves after the input ended is no live result: not a latency sample

@@ -79,6 +79,7 @@ struct ReconstructorStats {
   int64_t refplane_solves = 0;
   int64_t refplane_ok = 0;
   std::vector<double> solve_ms;   // wall clock, planar (+ refplane when solved) per window, in order
+  std::vector<double> solve_cpu_ms;  // the same on this thread's CPU clock (robust on a shared machine)
   RecentSamples latency_ms{4096}; // clock() at publish - newest exposure of the window
 };
 

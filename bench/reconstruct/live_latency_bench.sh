@@ -3,7 +3,7 @@
 # synthetic tag frames in real time (reconstruct_live_feeder), the service with the rig's default window
 # (F 60, S 10, history 600). Prints the service's own summary (latency exposure -> publish p50/p99 and window
 # time p50/p99) and the last RECONSTRUCT_STATUS counters.
-# usage: bench/reconstruct/live_latency_bench.sh BUILD_DIR [DURATION_S]
+# usage: [NO_REFPLANE=1] bench/reconstruct/live_latency_bench.sh BUILD_DIR [DURATION_S]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 source "$root/tests/netns/netns.sh"
@@ -14,6 +14,8 @@ trap 'rm -rf "$dir"' EXIT
 "$build/tests/reconstruct_make_scene" --out "$dir" --duration 1 --window 60 --step 10 --noise 0.5 \
   --lcm-url "$RIGRECON_UDPM_URL" >/dev/null
 sed -i 's/keyframe_history: .*/keyframe_history: 600/' "$dir/rig.yaml"
+# NO_REFPLANE=1: without the reference tag (planar solver only).
+[[ "${NO_REFPLANE:-0}" == 1 ]] && sed -i '/reference_id:/d' "$dir/rig.yaml"
 "$build/bin/rigrecon-reconstruct" --config "$dir/rig.yaml" --out-log "$dir/results.lcm" 2>"$dir/service.log" &
 pid=$!
 sleep 0.3

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <set>
 
@@ -13,6 +14,12 @@
 
 namespace rigrecon::reconstruct {
 namespace {
+
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
 
 double WallMs(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
@@ -43,6 +50,8 @@ void ReconstructorOptions::Check() const {
   }
   if (refplane_max_object_frames < 0) throw InputError("reconstruct: refplane_max_object_frames must be >= 0");
   if (!(merge_max_camera_rel > 0)) throw InputError("reconstruct: merge_max_camera_rel must be positive");
+  if (!(merge_max_rms_px > 0)) throw InputError("reconstruct: merge_max_rms_px must be positive");
+  if (!(reanchor_rms_ratio >= 0 && reanchor_rms_ratio < 1)) throw InputError("reconstruct: reanchor_rms_ratio must be in [0, 1)");
   if (backwards_tolerance_us < 0) throw InputError("reconstruct: backwards_tolerance_us must be >= 0");
   if (max_trajectory_frames < 0) throw InputError("reconstruct: max_trajectory_frames must be >= 0");
 }
@@ -99,9 +108,10 @@ void Reconstructor::Attach(bus::MessageRouter* router) {
 
 void Reconstructor::Attach(bus::Bus* bus) {
   router_ = &bus->router();
+  // Queue of 1000 datagrams (~8 s of 4 cameras at 30 fps, ~2 MB): a slow window does not lose frames.
   bus->Subscribe<tag_frame_t>(
       names_.TagsPattern(), [this](const tag_frame_t& f, const bus::ReceiveInfo& i) { OnTagFrame(f, i); },
-      validator_->AsValidator());
+      validator_->AsValidator(), 1000);
 }
 
 void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&) {
@@ -135,6 +145,7 @@ void Reconstructor::OnSynced(sync::SyncedFrame frame) {
 
 void Reconstructor::SolveWindow() {
   const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = ThreadCpuMs();
   const int F = rig_cfg_.reconstruct.window;
   const KeyframeSelection sel = SelectKeyframes(history_, F, options_.keyframe_min_coverage);
 
@@ -196,8 +207,17 @@ void Reconstructor::SolveWindow() {
   if (e.ok()) {
     ++stats_.windows_ok;
     ToAxisFrame(&e);
-    if (rig_.empty()) {
+    if (e.rms_px > options_.merge_max_rms_px) {
+      note = "not merged: reprojection RMS " + std::to_string(e.rms_px) + " px > " +
+             std::to_string(options_.merge_max_rms_px);
+      published = e;
+      if (!rig_.empty()) {
+        const RigAlignment al = AlignToRig(e, rig_);
+        if (al.ok) published = ApplyAlignment(e, al);
+      }
+    } else if (rig_.empty()) {
       MergeIntoRig(e, &rig_);
+      rig_rms_px_ = e.rms_px;
       ++stats_.windows_merged;
       published = e;
     } else {
@@ -208,11 +228,23 @@ void Reconstructor::SolveWindow() {
         published = e;
       } else {
         published = ApplyAlignment(e, al);
-        if (rig_.windows_merged >= options_.merge_min_windows_for_gate &&
-            al.camera_rel_error > options_.merge_max_camera_rel) {
+        const int n = rig_.windows_merged;
+        if (rig_rms_px_ > options_.reanchor_min_rig_rms_px && e.rms_px < options_.reanchor_rms_ratio * rig_rms_px_) {
+          // Much better than what the estimate was built from (e.g. the first windows of a run, before the
+          // motion spanned the subspace): it replaces the estimate, in the same rig frame.
+          const int merged = rig_.windows_merged;
+          rig_ = RigModel{};
+          MergeIntoRig(published, &rig_);
+          rig_.windows_merged = merged + 1;
+          rig_rms_px_ = e.rms_px;
+          ++stats_.windows_merged;
+          ++stats_.reanchored;
+          note = "replaced the rig estimate (RMS " + std::to_string(e.rms_px) + " px)";
+        } else if (n >= options_.merge_min_windows_for_gate && al.camera_rel_error > options_.merge_max_camera_rel) {
           note = "not merged: cameras differ from the rig estimate by " + std::to_string(al.camera_rel_error);
         } else {
           MergeIntoRig(published, &rig_);
+          rig_rms_px_ = (rig_rms_px_ * n + e.rms_px) / (n + 1);
           ++stats_.windows_merged;
         }
       }
@@ -245,6 +277,7 @@ void Reconstructor::SolveWindow() {
   }
   const double solve_ms = WallMs(wall0);
   stats_.solve_ms.push_back(solve_ms);
+  stats_.solve_cpu_ms.push_back(ThreadCpuMs() - cpu0);
   solve_ms_.Add(solve_ms);
   const double latency_ms = static_cast<double>(Now() - history_.back().newest_exposure_utime) / 1000.0;
   if (!finished_) {  // the window Finish() solves after the input ended is no live result: not a latency sample
@@ -473,9 +506,13 @@ void Reconstructor::Tick() {
   sink_->OnStatus(MakeStatus(state()));
 }
 
-void Reconstructor::Finish() {
+void Reconstructor::Finish(bool solve_pending) {
   if (finished_) return;
   finished_ = true;
+  if (!solve_pending) {
+    sink_->OnStatus(MakeStatus("stopping"));
+    return;
+  }
   for (sync::SyncedFrame& f : sync_.Flush()) OnSynced(std::move(f));
   if (since_solve_ > 0 && static_cast<int>(history_.size()) >= rig_cfg_.reconstruct.window) {
     since_solve_ = 0;

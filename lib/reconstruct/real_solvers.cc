@@ -8,6 +8,7 @@
 #include "reconstruct/service.h"
 
 #if RIGRECON_HAVE_PLANAR
+#include "planar/planar_refine.h"
 #include "planar/planar_solver.h"
 #endif
 #if RIGRECON_HAVE_REFPLANE
@@ -22,7 +23,7 @@ class AngstPollefeysSolver : public PlanarSolver {
  public:
   AngstPollefeysSolver() { options_.Check(); }
 
-  PlanarEstimate Solve(const io::Observations& obs, const PlanarSolveOptions&) override {
+  PlanarEstimate Solve(const io::Observations& obs, const PlanarSolveOptions& solve_options) override {
     // Layout: W^k is F x 2N_k, row f = frame utimes[f], column 2n + r = image row r of point n (MATH A.0).
     planar::PlanarMotionProblem problem;
     std::set<int64_t> times;
@@ -65,9 +66,22 @@ class AngstPollefeysSolver : public PlanarSolver {
     e.singular_values = sum.singular_values;
     e.trig_conditioning = sum.trig_conditioning;
     e.rms_px = sum.rms_px;
-    e.rms_closed_form_px = sum.rms_px;  // lib/planar has no refinement (yet): the published RMS is the closed form's
+    e.rms_closed_form_px = sum.rms_px;
     e.solve_time_ms = sum.total_ms;
     if (!sum.IsOk()) return e;
+    // MATH C.1: for smooth motion the closed form is far from the noise floor; Levenberg-Marquardt started from
+    // it reaches it. A refinement that fails keeps the closed form (its RMS is what is published).
+    if (solve_options.refine) {
+      planar::PlanarRefineSummary rs;
+      planar::PlanarMotionSolution refined = sol;
+      if (planar::RefinePlanarMotion(problem, refine_options_, &refined, &rs) && rs.success &&
+          rs.final_rms_px <= rs.initial_rms_px) {
+        sol = std::move(refined);
+        e.rms_px = rs.final_rms_px;
+        e.rms_closed_form_px = rs.initial_rms_px;
+      }
+      e.solve_time_ms += rs.time_ms;
+    }
     e.axis = sol.axis;
     e.plane_basis = sol.plane_basis;
     e.utimes = sol.utimes;
@@ -88,6 +102,13 @@ class AngstPollefeysSolver : public PlanarSolver {
 
  private:
   planar::PlanarMotionOptions options_;
+  planar::PlanarRefineOptions refine_options_ = [] {
+    planar::PlanarRefineOptions o;
+    o.max_iterations = 50;  // real-time path: the closed form is close enough that LM converges in a few steps
+    o.function_tolerance = 1e-10;
+    o.parameter_tolerance = 1e-10;
+    return o;
+  }();
 };
 #else
 class UnavailablePlanarSolver : public PlanarSolver {
@@ -133,7 +154,18 @@ class RotherCarlssonSolver : public RefplaneSolver {
   }
 
  private:
-  refplane::RefPlaneSolver solver_;
+  // Real-time settings: the service's views are the rig's few static cameras and every point it passes is
+  // seen by at least two of them, so the visibility pre-check (one more SVD of S) is skipped; near-plane points
+  // are excluded by threshold instead of the iterative search (one solve instead of up to n/2), and the
+  // reprojection re-weighting stops after 2 re-solves. Measured: the defaults made live latency p99 8.8 s.
+  static refplane::RefPlaneOptions RealTimeOptions() {
+    refplane::RefPlaneOptions o;
+    o.check_visibility = false;
+    o.near_plane = refplane::NearPlaneMode::kThreshold;
+    o.reweight_max_iterations = 2;
+    return o;
+  }
+  refplane::RefPlaneSolver solver_{RealTimeOptions()};
 };
 #endif
 

@@ -3,6 +3,7 @@
 // Built with RIGRECON_HAVE_PLANAR / RIGRECON_HAVE_REFPLANE when those libraries are in the tree; without them
 // the service reports status SOLVER_UNAVAILABLE for every window instead of inventing results.
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "reconstruct/service.h"
@@ -68,7 +69,11 @@ class AngstPollefeysSolver : public PlanarSolver {
     e.rms_px = sum.rms_px;
     e.rms_closed_form_px = sum.rms_px;
     e.solve_time_ms = sum.total_ms;
-    if (!sum.IsOk()) return e;
+    // A closed form judged not determined at this noise level (kTrigIllConditioned) still carries a solution;
+    // like MakePlanarResult, accept it only when the refinement started from it reaches the noise floor.
+    const bool rescue = !sum.IsOk() && sum.status == planar::PlanarMotionStatus::kTrigIllConditioned &&
+                        sum.has_solution && solve_options.refine;
+    if (!sum.IsOk() && !rescue) return e;
     // MATH C.1: for smooth motion the closed form is far from the noise floor; Levenberg-Marquardt started from
     // it reaches it. A refinement that fails keeps the closed form (its RMS is what is published).
     if (solve_options.refine) {
@@ -81,6 +86,13 @@ class AngstPollefeysSolver : public PlanarSolver {
         e.rms_closed_form_px = rs.initial_rms_px;
       }
       e.solve_time_ms += rs.time_ms;
+    }
+    if (rescue) {
+      const double floor_px = std::max(std::sqrt(2.0) * sum.noise_sigma_px, 1e-6);
+      if (!(e.rms_px <= options_.max_rms_to_noise * floor_px)) return e;  // still the closed form's status
+      e.status = 0;
+      e.status_name = "OK";
+      e.message = "closed form ill-conditioned (" + sum.message + "); refinement reached the noise floor";
     }
     e.axis = sol.axis;
     e.plane_basis = sol.plane_basis;

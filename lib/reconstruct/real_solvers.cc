@@ -116,7 +116,7 @@ class AngstPollefeysSolver : public PlanarSolver {
   planar::PlanarMotionOptions options_;
   planar::PlanarRefineOptions refine_options_ = [] {
     planar::PlanarRefineOptions o;
-    o.max_iterations = 50;  // real-time path: the closed form is close enough that LM converges in a few steps
+    o.max_iterations = 10;  // real-time path: the closed form is close enough that LM gets near the optimum in a few steps
     o.function_tolerance = 1e-10;
     o.parameter_tolerance = 1e-10;
     return o;

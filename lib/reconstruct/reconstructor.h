@@ -45,9 +45,10 @@ namespace rigrecon::reconstruct {
 struct ReconstructorOptions {
   bool deterministic = false;            // publish wall-clock durations as 0 (replay)
   int64_t status_period_us = 1'000'000;  // µs between reconstruct_status_t
-  int64_t refplane_period_us = 1'000'000;// µs, minimum time between two reference-plane solves
+  int64_t refplane_period_us = 2'000'000;// µs, minimum time between two reference-plane solves (it runs in the loop)
   double keyframe_min_coverage = 0.8;    // keyframes.h
-  int refplane_max_object_frames = 6;    // object points of at most this many window frames in a refplane solve
+  int refplane_max_object_frames = 2;    // object points of at most this many window frames in a refplane solve
+                                         // (2 keeps S small enough for the dense path: ~5 ms instead of seconds)
   double merge_max_rms_px = 5.0;         // a window with a larger reprojection RMS is published, not merged
   double merge_max_camera_rel = 0.3;     // a window whose aligned cameras differ more (relative) is not merged
   int merge_min_windows_for_gate = 3;    // ... once this many windows are merged

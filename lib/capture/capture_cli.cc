@@ -28,7 +28,7 @@ struct Flags {
   std::string camera, backend, source, device, timestamps, rate, pixel_format, lcm_url, prefix, suffix, json_out;
   std::string config, log_level = "info", family;
   double fps = 0, decimate = 2, sigma = 0, sharpening = 0.25, min_margin = 0, status_period = 1;
-  int width = 640, height = 480, threads = 1, refine_edges = 1, max_hamming = 0, buffers = 4;
+  int width = 640, height = 480, threads = 1, refine_edges = 1, max_hamming = 2, buffers = 4;
   bool once = false, loop = false;
   int64_t shift_utime = 0;
 };
@@ -57,7 +57,7 @@ void AddFlags(CLI::App& app, Flags& f) {
   app.add_option("--refine-edges", f.refine_edges, "refine_edges 0|1 (default 1)");
   app.add_option("--sharpening", f.sharpening, "decode_sharpening (default 0.25)");
   app.add_option("--threads", f.threads, "detector threads (default 1)");
-  app.add_option("--max-hamming", f.max_hamming, "drop detections with more corrected bits (default 0)");
+  app.add_option("--max-hamming", f.max_hamming, "drop detections with more corrected bits (default 2, libapriltag's own)");
   app.add_option("--min-margin", f.min_margin, "drop detections with a smaller decision margin (default 0)");
   app.add_option("--lcm-url", f.lcm_url, "LCM URL (default: the rig YAML's, else LCM's default)");
   app.add_option("--channel-prefix", f.prefix, "channel name prefix");

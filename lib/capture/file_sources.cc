@@ -151,6 +151,14 @@ ReadResult ImagesSource::Read(Frame* frame) {
     return result;
   }
   if (next_due_ > MonotonicUtime()) return result;  // early wake-up
+  if (wall_paced_) {
+    // Like a camera driver: a consumer that falls behind the recording loses the frames it is late for (counted
+    // in seq as drops) instead of falling further behind; the newest frame already due is the one read.
+    while (next_ + 1 < n && WallDueMonotonic(next_ + 1) <= MonotonicUtime()) {
+      ++next_;
+      ++result.dropped;
+    }
+  }
   const int64_t index = next_;
   const std::string& path = files_[static_cast<std::size_t>(index % n)];
   if (!wall_paced_) clock_.DueMonotonic(UtimeOf(index));  // starts the clock at the first frame

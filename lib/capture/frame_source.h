@@ -52,7 +52,8 @@ struct SourceOptions {
   // clock, frame i due at wall time utimes[i] + shift_utime; frames already more than one period in the past
   // at start are skipped. Several daemons given the same shift replay one recording in step, and a restarted
   // daemon resumes where the recording is now instead of starting over (0 = off: recorded utimes, paced from
-  // the daemon's start).
+  // the daemon's start). Like a camera driver, a daemon that falls behind loses the frames it is late for
+  // (counted as drops in seq) rather than publishing ever older frames.
   int64_t shift_utime = 0;
   int width = 640;                 // v4l2: requested size
   int height = 480;

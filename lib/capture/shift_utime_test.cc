@@ -55,5 +55,43 @@ TEST(ShiftUtime, PacesOnTheSystemClockAndSkipsThePast) {
   fs::remove_all(dir);
 }
 
+TEST(ShiftUtime, AConsumerThatFallsBehindLosesFramesLikeACamera) {
+  const fs::path dir = fs::temp_directory_path() / "rigrecon_shift_utime_slow_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream ts(dir / "timestamps.txt");
+  for (int i = 0; i < 10; ++i) {
+    cv::imwrite((dir / ("frame_" + std::to_string(i) + ".png")).string(), cv::Mat(8, 8, CV_8U, cv::Scalar(i * 10)));
+    ts << i * 50'000 << "\n";  // 20 fps
+  }
+  ts.close();
+  SourceOptions o;
+  o.source = dir.string();
+  o.timestamps = (dir / "timestamps.txt").string();
+  o.shift_utime = NowUtime() + 20'000;
+  ImagesSource src(o);
+  Frame frame;
+  int64_t read = 0, dropped = 0, last = -1;
+  while (true) {
+    const int64_t due = src.NextReadMonotonic();
+    if (due == FrameSource::kNever) break;
+    const int64_t wait = due - MonotonicUtime();
+    if (wait > 0) std::this_thread::sleep_for(std::chrono::microseconds(wait));
+    const ReadResult r = src.Read(&frame);
+    if (r.status == ReadStatus::kEnd) break;
+    if (r.status != ReadStatus::kFrame) continue;
+    dropped += r.dropped;
+    ++read;
+    EXPECT_GT(frame.utime, last);
+    last = frame.utime;
+    std::this_thread::sleep_for(std::chrono::milliseconds(120));  // a consumer 2.4x slower than the recording
+  }
+  EXPECT_EQ(read + dropped, 10);  // every slot is either read or counted as dropped
+  EXPECT_GE(dropped, 4);
+  EXPECT_LE(read, 6);
+  EXPECT_EQ(last, 9 * 50'000 + o.shift_utime);  // the newest due frame is the one read: the last one too
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace rigrecon::capture

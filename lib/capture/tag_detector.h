@@ -21,7 +21,7 @@ struct DetectorOptions {
   int nthreads = 1;                // >= 1: libapriltag worker threads
   bool refine_edges = true;        // snap quad edges to strong gradients
   double decode_sharpening = 0.25; // >= 0: sharpening of the decoded bits
-  int max_hamming = 0;             // 0..3: detections with more corrected bits are dropped
+  int max_hamming = 2;             // 0..3: detections with more corrected bits are dropped (2 = libapriltag's default)
   double min_decision_margin = 0;  // detections with a smaller decision margin are dropped
 
   void Check() const;  // throws InputError naming the bad parameter

@@ -25,7 +25,7 @@ struct DetectorConfig {
   int nthreads = 1;
   bool refine_edges = true;
   double decode_sharpening = 0.25;
-  int max_hamming = 0;              // detections with more corrected bits are dropped
+  int max_hamming = 2;              // detections with more corrected bits are dropped (2 = libapriltag's default)
   double min_decision_margin = 0.0; // detections with a lower margin are dropped
   void Check() const;               // throws InputError
 };

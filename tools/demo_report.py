@@ -81,7 +81,10 @@ def main():
     frames = sum(c.get("frames", 0) for c in logs.get("cameras", {}).values())
     gaps = sum(c.get("seq_gaps", 0) for c in logs.get("cameras", {}).values())
     cap_dropped = sum(c.get("dropped", 0) for c in logs.get("capture_status", {}).values())
-    drop_frac = gaps / max(1, frames + gaps)
+    # seq gaps count every lost slot; the daemons' own drops (a daemon that fell behind the recording drops the
+    # frames it is late for, like a camera driver) are in their final status: the rest was lost on the bus.
+    lost_on_bus = max(0, gaps - cap_dropped)
+    drop_frac = lost_on_bus / max(1, frames + gaps)
     rows += [
         ("worst camera direction error", f"{worst_cam:.3f} deg", BOUNDS["camera_direction_error_deg_max"]),
         ("object rotation error (max over frames)", f"{ang_deg:.3f} deg", BOUNDS["angle_error_max_deg"]),
@@ -91,7 +94,7 @@ def main():
         ("reprojection RMS", f"{rms:.3f} px", BOUNDS["reprojection_rms_px"]),
         ("trajectory frames", f"{len(result.get('frames', []))}", None),
         ("latency exposure -> publish p50 / p99", f"{lat50:.1f} / {lat99:.1f} ms", None),
-        ("tag frames received / lost on the bus", f"{frames} / {gaps}", None),
+        ("tag frames received / lost on the bus", f"{frames} / {lost_on_bus}", None),
         ("frames dropped by the daemons", f"{cap_dropped}", None),
         ("planar windows OK / published", f"{logs.get('planar_ok', 0)} / {logs.get('planar_messages', 0)}", None),
         ("messages rejected by the service", f"{sum(rs.get('rejected', {}).values()) if rs else 'n/a'}", None),

@@ -1,6 +1,6 @@
 // Closed-form planar-motion reconstruction from several static affine cameras without point correspondences
 // between cameras: M. Angst and M. Pollefeys, "5D Motion Subspaces for Planar Motions", ECCV 2010 (§5), with
-// the steps the paper leaves to its supplement as derived in /work/shared/MATH.md §A (A.0-A.8).
+// the steps the paper leaves to its supplement as derived in shared/MATH.md (the design notes) §A (A.0-A.8).
 //
 // Model (MATH A.0, paper Eq 1-3). Object point s (object frame), frame f: world point
 //   X_f = R(a, alpha_f) s + V t_f,

@@ -2,12 +2,9 @@
 //   rigrecon-eval planar   --result RESULT.json --truth TRUTH.json [--json OUT.json]
 //   rigrecon-eval refplane --result RESULT.json --truth TRUTH.json [--json OUT.json]
 // Each solver library registers its own subcommand (RegisterEvalCommand); this file only dispatches.
-#include <cstdio>
-#include <exception>
-
 #include <CLI/CLI.hpp>
 
-#include "common/check.h"
+#include "common/cli_main.h"
 #if RIGRECON_HAVE_PLANAR_CLI
 #include "planar/planar_cli.h"
 #endif
@@ -24,16 +21,5 @@ int main(int argc, char** argv) {
 #if RIGRECON_HAVE_REFPLANE_CLI
   rigrecon::refplane::RegisterEvalCommand(app);
 #endif
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  } catch (const rigrecon::InputError& e) {
-    std::fprintf(stderr, "rigrecon-eval: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "rigrecon-eval: internal error: %s\n", e.what());
-    return 3;
-  }
-  return rigrecon::ExitCodeOfLastCommand();
+  return rigrecon::RunCliApp(app, argc, argv, "rigrecon-eval");
 }

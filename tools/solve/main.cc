@@ -2,12 +2,9 @@
 //   rigrecon-solve planar   --in OBS.json --out RESULT.json [--refine]
 //   rigrecon-solve refplane --in OBS.json --reference ID,ID,ID,ID --out RESULT.json [--metric] [--refine]
 // Each solver library registers its own subcommand (RegisterSolveCommand); this file only dispatches.
-#include <cstdio>
-#include <exception>
-
 #include <CLI/CLI.hpp>
 
-#include "common/check.h"
+#include "common/cli_main.h"
 #if RIGRECON_HAVE_PLANAR_CLI
 #include "planar/planar_cli.h"
 #endif
@@ -24,16 +21,5 @@ int main(int argc, char** argv) {
 #if RIGRECON_HAVE_REFPLANE_CLI
   rigrecon::refplane::RegisterSolveCommand(app);
 #endif
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  } catch (const rigrecon::InputError& e) {
-    std::fprintf(stderr, "rigrecon-solve: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "rigrecon-solve: internal error: %s\n", e.what());
-    return 3;
-  }
-  return rigrecon::ExitCodeOfLastCommand();
+  return rigrecon::RunCliApp(app, argc, argv, "rigrecon-solve");
 }

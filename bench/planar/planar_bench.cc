@@ -71,25 +71,30 @@ void BM_ThinBdcsvdOfW(benchmark::State& state) {
   }
 }
 
+// Arg 0: frames; arg 1: Levenberg-Marquardt iteration cap (0 = the library default; the live service uses 10).
 void BM_Refine(benchmark::State& state) {
   const PlanarScene scene = BenchScene(static_cast<int>(state.range(0)));
   PlanarMotionSolution sol;
   PlanarMotionSummary sum;
   SolvePlanarMotion(scene.problem, {}, &sol, &sum);
+  PlanarRefineOptions ro;
+  if (state.range(1) > 0) ro.max_iterations = static_cast<int>(state.range(1));
   PlanarRefineSummary rs;
   for (auto _ : state) {
     PlanarMotionSolution s = sol;
-    RefinePlanarMotion(scene.problem, {}, &s, &rs);
+    RefinePlanarMotion(scene.problem, ro, &s, &rs);
     benchmark::DoNotOptimize(s.angle.data());
   }
   state.counters["rms_before"] = rs.initial_rms_px;
   state.counters["rms_after"] = rs.final_rms_px;
+  state.counters["iterations"] = rs.iterations;
+  state.counters["ms_per_iteration"] = rs.time_ms / std::max(rs.iterations, 1);
 }
 
 BENCHMARK(BM_ThinBdcsvdOfW)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ClosedFormSolve)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ClosedFormSolveFullSvd)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Refine)->Arg(60)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Refine)->Args({60, 0})->Args({60, 10})->Args({300, 10})->Unit(benchmark::kMillisecond);
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());

@@ -10,7 +10,7 @@ source "$root/tests/netns/netns.sh"
 build=$(readlink -f "$1")
 duration=${2:-30}
 dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
+[[ -n "${KEEP_DIR:-}" ]] && echo "results kept in $dir" >&2 || trap 'rm -rf "$dir"' EXIT
 "$build/tests/reconstruct_make_scene" --out "$dir" --duration 1 --window 60 --step 10 --noise 0.5 \
   --lcm-url "$RIGRECON_UDPM_URL" >/dev/null
 sed -i 's/keyframe_history: .*/keyframe_history: 600/' "$dir/rig.yaml"

@@ -6,7 +6,7 @@ rigrecon_add_library(planar
 
 rigrecon_add_test(planar_solver_test SOURCES planar_solver_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_degenerate_test SOURCES planar_degenerate_test.cc DEPS rigrecon::planar)
-rigrecon_add_test(planar_refine_test SOURCES planar_refine_test.cc DEPS rigrecon::planar)
+rigrecon_add_test(planar_refine_test SOURCES planar_refine_test.cc DEPS rigrecon::planar Ceres::ceres)
 
 # Result JSON and the batch-tool subcommands.
 rigrecon_add_library(planar_cli

@@ -10,36 +10,9 @@
 #include <ceres/rotation.h>
 
 #include "common/check.h"
+#include "planar/refine_cost.h"
 
 namespace rigrecon::planar {
-namespace {
-
-// Residual of one image point: P[:, :3] (R(e3, alpha) s + (t, 0)) + P[:, 3] - x (MATH A.0), with the scaled
-// orthographic camera P[:, :3] = rho * (first two rows of R(omega)), P[:, 3] = b; camera block
-// (omega (3, angle-axis), log rho, b (2)).
-struct AffineReprojection {
-  AffineReprojection(double u, double v) : u_(u), v_(v) {}
-  template <typename T>
-  bool operator()(const T* alpha, const T* t, const T* cam, const T* s, T* r) const {
-    using std::cos;
-    using std::exp;
-    using std::sin;
-    T R[9];  // column-major
-    ceres::AngleAxisToRotationMatrix(cam, R);
-    const T rho = exp(cam[3]);
-    const T P[8] = {rho * R[0], rho * R[3], rho * R[6], cam[4], rho * R[1], rho * R[4], rho * R[7], cam[5]};
-    const T c = cos(alpha[0]), sn = sin(alpha[0]);
-    const T X = c * s[0] - sn * s[1] + t[0];
-    const T Y = sn * s[0] + c * s[1] + t[1];
-    const T Z = s[2];
-    r[0] = P[0] * X + P[1] * Y + P[2] * Z + P[3] - u_;
-    r[1] = P[4] * X + P[5] * Y + P[6] * Z + P[7] - v_;
-    return true;
-  }
-  double u_, v_;
-};
-
-}  // namespace
 
 void PlanarRefineOptions::Check() const {
   if (max_iterations < 1) throw InputError("PlanarRefineOptions: max_iterations must be >= 1");
@@ -65,11 +38,10 @@ bool RefinePlanarMotion(const PlanarMotionProblem& problem, const PlanarRefineOp
   summary->initial_rms_px = ReprojectionRms(problem, *solution);
 
   // Parameter blocks (copied so that a failed solve leaves `solution` untouched).
-  std::vector<double> alpha(static_cast<std::size_t>(F));
-  std::vector<std::array<double, 2>> t(static_cast<std::size_t>(F));
+  // One pose block (alpha, t1, t2) per frame.
+  std::vector<std::array<double, 3>> pose(static_cast<std::size_t>(F));
   for (Eigen::Index f = 0; f < F; ++f) {
-    alpha[static_cast<std::size_t>(f)] = solution->angle[f];
-    t[static_cast<std::size_t>(f)] = {solution->t(0, f), solution->t(1, f)};
+    pose[static_cast<std::size_t>(f)] = {solution->angle[f], solution->t(0, f), solution->t(1, f)};
   }
   std::vector<std::array<double, 6>> P(K);
   std::vector<std::vector<std::array<double, 3>>> S(K);
@@ -93,28 +65,42 @@ bool RefinePlanarMotion(const PlanarMotionProblem& problem, const PlanarRefineOp
       S[k][static_cast<std::size_t>(n)] = {c.points(0, n), c.points(1, n), c.points(2, n)};
   }
 
+  // Schur elimination of the frame poses (group 0): every residual touches exactly one pose, and the reduced
+  // system (cameras 6K + points 3N) does not grow with the window length. Eliminating the points instead makes
+  // every point's chunk couple all 2F frame blocks (measured: 3x slower at F = 60, 14x at F = 300).
+  // Camera k: P[k] = (omega (3), log rho, b (2)), two parameter blocks of 3.
+  std::vector<internal::CameraRotation> rotations(K);
+  std::vector<const double*> omegas;
+  for (std::size_t k = 0; k < K; ++k) omegas.push_back(P[k].data());
+  internal::CameraRotationCallback callback(&rotations, omegas);
   ceres::Problem::Options po;
+  po.evaluation_callback = &callback;
   ceres::Problem cp(po);
+  // Schur elimination: the points (3 each, touching F poses and one camera) or the poses (3 each, touching every
+  // point) form group 0, whichever gives the smaller Schur complement work N (F + 2)^2 against F (N + 2K)^2 (a
+  // chunk's outer products dominate; measured: 60 frames x 80 points 3x faster than the original 1-D/2-D/6-D
+  // blocks, 300 frames 7x).
+  std::size_t N = 0;
+  for (std::size_t k = 0; k < K; ++k) N += S[k].size();
+  const double Fd = static_cast<double>(F), Nd = static_cast<double>(N), Kd = static_cast<double>(K);
+  const bool eliminate_points = Nd * (Fd + 2) * (Fd + 2) <= Fd * (Nd + 2 * Kd) * (Nd + 2 * Kd);
   auto* ordering = new ceres::ParameterBlockOrdering;
   for (std::size_t k = 0; k < K; ++k) {
     const Eigen::MatrixXd& W = problem.cameras[k].W;
     for (std::size_t n = 0; n < S[k].size(); ++n) {
       for (Eigen::Index f = 0; f < F; ++f) {
-        auto* cost = new ceres::AutoDiffCostFunction<AffineReprojection, 2, 1, 2, 6, 3>(
-            new AffineReprojection(W(f, static_cast<Eigen::Index>(2 * n)), W(f, static_cast<Eigen::Index>(2 * n + 1))));
-        cp.AddResidualBlock(cost, nullptr, &alpha[static_cast<std::size_t>(f)], t[static_cast<std::size_t>(f)].data(),
-                            P[k].data(), S[k][n].data());
+        auto* cost = new internal::AnalyticAffineReprojection(W(f, static_cast<Eigen::Index>(2 * n)),
+                                                              W(f, static_cast<Eigen::Index>(2 * n + 1)), &rotations[k]);
+        cp.AddResidualBlock(cost, nullptr, pose[static_cast<std::size_t>(f)].data(), P[k].data(), P[k].data() + 3,
+                            S[k][n].data());
       }
-      ordering->AddElementToGroup(S[k][n].data(), 0);
+      ordering->AddElementToGroup(S[k][n].data(), eliminate_points ? 0 : 1);
     }
     ordering->AddElementToGroup(P[k].data(), 1);
+    ordering->AddElementToGroup(P[k].data() + 3, 1);
   }
-  for (Eigen::Index f = 0; f < F; ++f) {
-    ordering->AddElementToGroup(&alpha[static_cast<std::size_t>(f)], 1);
-    ordering->AddElementToGroup(t[static_cast<std::size_t>(f)].data(), 1);
-  }
-  cp.SetParameterBlockConstant(&alpha[0]);
-  cp.SetParameterBlockConstant(t[0].data());
+  for (Eigen::Index f = 0; f < F; ++f) ordering->AddElementToGroup(pose[static_cast<std::size_t>(f)].data(), eliminate_points ? 1 : 0);
+  cp.SetParameterBlockConstant(pose[0].data());
 
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
@@ -137,8 +123,9 @@ bool RefinePlanarMotion(const PlanarMotionProblem& problem, const PlanarRefineOp
   }
 
   for (Eigen::Index f = 0; f < F; ++f) {
-    solution->angle[f] = std::remainder(alpha[static_cast<std::size_t>(f)], 2.0 * M_PI);
-    solution->t.col(f) = Eigen::Vector2d(t[static_cast<std::size_t>(f)][0], t[static_cast<std::size_t>(f)][1]);
+    const auto& p = pose[static_cast<std::size_t>(f)];
+    solution->angle[f] = std::remainder(p[0], 2.0 * M_PI);
+    solution->t.col(f) = Eigen::Vector2d(p[1], p[2]);
   }
   for (std::size_t k = 0; k < K; ++k) {
     auto& c = solution->cameras[k];

@@ -3,11 +3,13 @@
 #include "planar/planar_refine.h"
 
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
 #include "planar/planar_eval.h"
 #include "planar/planar_scene.h"
+#include "planar/refine_cost.h"
 
 namespace rigrecon::planar {
 namespace {
@@ -84,6 +86,35 @@ TEST(PlanarRefine, ErrorsGrowLinearlyWithNoise) {
       EXPECT_NEAR(pts[i + 1] / pts[i], 2.0, 0.5) << static_cast<int>(motion) << " " << i;
     }
     EXPECT_GT(ang[0], 0.0);
+  }
+}
+
+// The analytic Jacobians of the refinement's residual against automatic differentiation of the same formula, at
+// random points, both with the camera's precomputed rotation and without it (perturbed omega).
+TEST(PlanarRefineCost, AnalyticJacobiansMatchAutomaticDifferentiation) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1.5, 1.5);
+  for (int trial = 0; trial < 50; ++trial) {
+    double pose[3] = {U(rng) * 2, U(rng), U(rng)}, omega[3] = {U(rng), U(rng), U(rng)}, sb[3] = {U(rng), 100 * U(rng), 100 * U(rng)},
+           s[3] = {U(rng), U(rng), U(rng)};
+    const double u = 50 * U(rng), v = 50 * U(rng);
+    internal::CameraRotation rot;
+    rot.Update(omega);
+    const double* params[4] = {pose, omega, sb, s};
+    ceres::AutoDiffCostFunction<internal::AffineReprojection, 2, 3, 3, 3, 3> ad(new internal::AffineReprojection(u, v));
+    const internal::CameraRotation* caches[2] = {&rot, nullptr};
+    for (const internal::CameraRotation* cache : caches) {
+      internal::AnalyticAffineReprojection an(u, v, cache);
+      double ra[2], rb[2], Ja[4][6], Jb[4][6];
+      double* ja[4] = {Ja[0], Ja[1], Ja[2], Ja[3]};
+      double* jb[4] = {Jb[0], Jb[1], Jb[2], Jb[3]};
+      ASSERT_TRUE(ad.Evaluate(params, ra, ja));
+      ASSERT_TRUE(an.Evaluate(params, rb, jb));
+      for (int i = 0; i < 2; ++i) EXPECT_NEAR(ra[i], rb[i], 1e-9 * (1 + std::abs(ra[i])));
+      for (int b = 0; b < 4; ++b) {
+        for (int i = 0; i < 6; ++i) EXPECT_NEAR(Ja[b][i], Jb[b][i], 1e-9 * (1 + std::abs(Ja[b][i]))) << "block " << b << " entry " << i;
+      }
+    }
   }
 }
 

@@ -69,6 +69,31 @@ class AngstPollefeysSolver : public PlanarSolver {
     e.rms_px = sum.rms_px;
     e.rms_closed_form_px = sum.rms_px;
     e.solve_time_ms = sum.total_ms;
+    const double floor_px = std::max(std::sqrt(2.0) * sum.noise_sigma_px, 1e-6);
+    // Warm start from the rig estimate (PlanarSolveOptions::initial) when the closed form is OK or only
+    // ill-conditioned (a structurally degenerate window -- straight-line motion, rank deficiency -- keeps its
+    // status: the rig estimate would only hide that the window itself determines nothing).
+    const bool warm_allowed = sum.IsOk() || sum.status == planar::PlanarMotionStatus::kTrigIllConditioned;
+    if (solve_options.refine && solve_options.initial && warm_allowed) {
+      planar::PlanarMotionSolution warm;
+      planar::PlanarRefineSummary ws;
+      if (WarmStart(problem, *solve_options.initial, &warm) &&
+          planar::RefinePlanarMotion(problem, refine_options_, &warm, &ws) && ws.success) {
+        e.solve_time_ms += ws.time_ms;
+        const double closed_rms = sum.IsOk() ? sum.rms_px : std::numeric_limits<double>::infinity();
+        if (ws.final_rms_px <= options_.max_rms_to_noise * floor_px && ws.final_rms_px <= closed_rms) {
+          if (!sum.IsOk()) {
+            e.status = 0;
+            e.status_name = "OK";
+            e.message = "closed form ill-conditioned (" + sum.message + "); refined from the rig estimate to the noise floor";
+          } else {
+            e.message = "refined from the rig estimate";
+          }
+          e.rms_px = ws.final_rms_px;
+          return Fill(std::move(e), warm);
+        }
+      }
+    }
     // A closed form judged not determined at this noise level (kTrigIllConditioned) still carries a solution;
     // like MakePlanarResult, accept it only when the refinement started from it reaches the noise floor.
     const bool rescue = !sum.IsOk() && sum.status == planar::PlanarMotionStatus::kTrigIllConditioned &&
@@ -88,12 +113,17 @@ class AngstPollefeysSolver : public PlanarSolver {
       e.solve_time_ms += rs.time_ms;
     }
     if (rescue) {
-      const double floor_px = std::max(std::sqrt(2.0) * sum.noise_sigma_px, 1e-6);
       if (!(e.rms_px <= options_.max_rms_to_noise * floor_px)) return e;  // still the closed form's status
       e.status = 0;
       e.status_name = "OK";
       e.message = "closed form ill-conditioned (" + sum.message + "); refinement reached the noise floor";
     }
+    return Fill(std::move(e), sol);
+  }
+
+ private:
+  // The solution's motion and cameras into the estimate.
+  static PlanarEstimate Fill(PlanarEstimate e, const planar::PlanarMotionSolution& sol) {
     e.axis = sol.axis;
     e.plane_basis = sol.plane_basis;
     e.utimes = sol.utimes;
@@ -112,13 +142,53 @@ class AngstPollefeysSolver : public PlanarSolver {
     return e;
   }
 
- private:
+  // The rig estimate as a starting point in the problem's layout: every camera and every one of its points
+  // must be in the rig estimate, and every frame must have a pose. Poses, cameras and points are in the rig
+  // (axis) frame, so the refined window comes out in it.
+  static bool WarmStart(const planar::PlanarMotionProblem& problem, const PlanarEstimate& rig,
+                        planar::PlanarMotionSolution* out) {
+    out->utimes = problem.utimes;
+    const auto F = static_cast<Eigen::Index>(problem.utimes.size());
+    out->angle.resize(F);
+    out->t.resize(2, F);
+    std::map<int64_t, std::size_t> frame;
+    for (std::size_t f = 0; f < rig.utimes.size() && f < rig.angles.size() && f < rig.t.size(); ++f) frame[rig.utimes[f]] = f;
+    for (Eigen::Index f = 0; f < F; ++f) {
+      auto it = frame.find(problem.utimes[static_cast<std::size_t>(f)]);
+      if (it == frame.end()) return false;
+      out->angle(f) = rig.angles[it->second];
+      out->t.col(f) = rig.t[it->second];
+    }
+    out->axis = rig.axis;
+    out->plane_basis = rig.plane_basis;
+    out->cameras.clear();
+    for (const auto& c : problem.cameras) {
+      const PlanarCamera* rc = rig.FindCamera(c.id);
+      if (rc == nullptr || !(rc->rho > 0)) return false;
+      planar::PlanarCameraSolution cs;
+      cs.id = c.id;
+      cs.P = rc->P;
+      cs.rho = rc->rho;
+      cs.point_ids = c.point_ids;
+      cs.points.resize(3, static_cast<Eigen::Index>(c.point_ids.size()));
+      for (std::size_t n = 0; n < c.point_ids.size(); ++n) {
+        auto p = rc->points.find(c.point_ids[n]);
+        if (p == rc->points.end()) return false;
+        cs.points.col(static_cast<Eigen::Index>(n)) = p->second;
+      }
+      out->cameras.push_back(std::move(cs));
+    }
+    return true;
+  }
+
   planar::PlanarMotionOptions options_;
   planar::PlanarRefineOptions refine_options_ = [] {
     planar::PlanarRefineOptions o;
     o.max_iterations = 10;  // real-time path: the closed form is close enough that LM gets near the optimum in a few steps
-    o.function_tolerance = 1e-10;
-    o.parameter_tolerance = 1e-10;
+    // Stop once an iteration changes the cost by less than 1e-6 relative (~5e-7 of the RMS): below what the
+    // pixel noise can resolve, and from a warm start that is 2-3 iterations instead of 4-5 at 1e-10.
+    o.function_tolerance = 1e-6;
+    o.parameter_tolerance = 1e-8;
     return o;
   }();
 };

@@ -3,8 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <set>
+
+#include <sys/eventfd.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -97,6 +102,13 @@ Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions 
   limits.backwards_tolerance_us = options_.backwards_tolerance_us;
   validator_ = std::make_unique<bus::TagFrameValidator>(limits, names_, clock_);
   if (!refplane_ || !rig.tags.reference_id) last_refplane_status_ = "NOT_CONFIGURED";
+  if (options_.async_solve) {
+    completion_fd_ = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+    if (completion_fd_ < 0) throw InputError(std::string("reconstruct: eventfd: ") + std::strerror(errno));
+    async_ = true;
+    planar_worker_ = std::make_unique<SolveWorker>("rr-planar");
+    refplane_worker_ = std::make_unique<SolveWorker>("rr-refplane");
+  }
 }
 
 void Reconstructor::Attach(bus::MessageRouter* router) {
@@ -143,15 +155,118 @@ void Reconstructor::OnSynced(sync::SyncedFrame frame) {
   }
 }
 
+struct Reconstructor::PlanarJob {
+  // Prepared on the loop thread.
+  io::Observations obs;
+  PlanarSolveOptions options;
+  std::vector<int64_t> key_utimes;    // µs, rig clock, the keyframes' grid times
+  std::vector<std::string> missing;   // cameras without object points in every keyframe
+  int64_t window_utime = 0;           // µs, rig clock, newest synchronised frame of the window
+  int64_t newest_exposure_utime = 0;  // µs, its newest exposure (latency reference)
+  bool after_finish = false;          // solved by Finish(): not a live latency sample
+  double prepare_ms = 0, prepare_cpu_ms = 0;
+  // Filled by ExecutePlanar.
+  PlanarEstimate estimate;
+  double execute_ms = 0, execute_cpu_ms = 0;
+};
+
+struct Reconstructor::RefplaneJob {
+  io::Observations obs;
+  std::vector<std::string> reference;
+  int reference_id = 0;
+  int64_t utime = 0;  // µs, rig clock, newest synchronised frame
+  double prepare_ms = 0;
+  RefplaneEstimate estimate;
+  double execute_ms = 0;
+};
+
+Reconstructor::~Reconstructor() {
+  if (planar_worker_) planar_worker_->Stop();
+  if (refplane_worker_) refplane_worker_->Stop();
+  if (completion_fd_ >= 0) close(completion_fd_);
+}
+
 void Reconstructor::SolveWindow() {
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuMs();
-  const int F = rig_cfg_.reconstruct.window;
-  const KeyframeSelection sel = SelectKeyframes(history_, F, options_.keyframe_min_coverage);
+  const KeyframeSelection sel = SelectKeyframes(history_, rig_cfg_.reconstruct.window, options_.keyframe_min_coverage);
+  std::shared_ptr<PlanarJob> job = PreparePlanar(sel);
+  job->prepare_ms = WallMs(wall0);  // keyframe selection included
+  job->prepare_cpu_ms = ThreadCpuMs() - cpu0;
+  std::shared_ptr<RefplaneJob> rjob;
+  if (refplane_ && rig_cfg_.tags.reference_id &&
+      (last_refplane_utime_ == 0 || Now() - last_refplane_utime_ >= options_.refplane_period_us)) {
+    if (async_ && !refplane_worker_->Idle()) {
+      ++stats_.refplane_skipped;  // the previous one is still running: try again at the next window
+    } else {
+      last_refplane_utime_ = Now();
+      rjob = PrepareRefplane(sel.indices);
+    }
+  }
+  if (!async_) {
+    ExecutePlanar(job.get());
+    if (rjob) {
+      ExecuteRefplane(rjob.get());
+      CompleteRefplane(rjob.get());
+    }
+    CompletePlanar(job.get());
+    return;
+  }
+  auto notify = [fd = completion_fd_] {
+    const uint64_t one = 1;
+    [[maybe_unused]] const ssize_t n = write(fd, &one, sizeof one);
+  };
+  if (rjob) {
+    refplane_worker_->Post([this, rjob, notify] {
+      ExecuteRefplane(rjob.get());
+      {
+        std::lock_guard<std::mutex> lock(done_mu_);
+        refplane_done_.push_back(rjob);
+      }
+      notify();
+    });
+  }
+  if (planar_worker_->Post([this, job, notify] {
+        ExecutePlanar(job.get());
+        {
+          std::lock_guard<std::mutex> lock(done_mu_);
+          planar_done_.push_back(job);
+        }
+        notify();
+      })) {
+    ++stats_.windows_superseded;
+  }
+}
+
+void Reconstructor::PollCompletions() {
+  if (!async_ && completion_fd_ < 0) return;
+  if (completion_fd_ >= 0) {
+    uint64_t count = 0;
+    [[maybe_unused]] const ssize_t n = read(completion_fd_, &count, sizeof count);  // non-blocking
+  }
+  std::vector<std::shared_ptr<PlanarJob>> planar;
+  std::vector<std::shared_ptr<RefplaneJob>> refplane;
+  {
+    std::lock_guard<std::mutex> lock(done_mu_);
+    planar.swap(planar_done_);
+    refplane.swap(refplane_done_);
+  }
+  for (auto& r : refplane) CompleteRefplane(r.get());
+  for (auto& p : planar) CompletePlanar(p.get());
+}
+
+void Reconstructor::WaitForSolves() {
+  if (!async_) return;
+  planar_worker_->WaitIdle();
+  refplane_worker_->WaitIdle();
+  PollCompletions();
+}
+
+std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const KeyframeSelection& sel) {
+  auto job = std::make_shared<PlanarJob>();
 
   // Observations of the object's tags at the keyframes; per camera only the points seen in every keyframe.
-  io::Observations obs;
-  std::vector<std::string> missing;
+  io::Observations& obs = job->obs;
   for (std::size_t k = 0; k < camera_ids_.size(); ++k) {
     std::optional<std::set<std::string>> common;
     for (int i : sel.indices) {
@@ -169,7 +284,7 @@ void Reconstructor::SolveWindow() {
       if (common->empty()) break;
     }
     if (!common || common->empty()) {
-      missing.push_back(camera_ids_[k]);
+      job->missing.push_back(camera_ids_[k]);
       continue;
     }
     io::CameraInfo info;
@@ -186,21 +301,58 @@ void Reconstructor::SolveWindow() {
       obs.frames.push_back(std::move(of));
     }
   }
-  last_missing_cameras_ = Join(missing);
+  for (int i : sel.indices) job->key_utimes.push_back(history_[static_cast<std::size_t>(i)].utime);
+  job->options.refine = rig_cfg_.reconstruct.refine;
+  // Warm start (PlanarSolveOptions::initial): the rig estimate and a pose per keyframe from its cameras. The solver only uses it where the closed form is not degenerate.
+  if (options_.warm_start && job->options.refine && !rig_.empty()) {
+    PlanarEstimate init;
+    init.axis = Eigen::Vector3d::UnitZ();  // the rig frame is an axis frame (continuity.h)
+    bool complete = true;
+    for (int i : sel.indices) {
+      const sync::SyncedFrame& f = history_[static_cast<std::size_t>(i)];
+      // From the current rig estimate (the trajectory's poses were computed with the estimate of their time).
+      const std::optional<FramePose> pose = PoseFromCameras(rig_, camera_ids_, f.points, f.utime);
+      if (!pose) {
+        complete = false;
+        break;
+      }
+      init.utimes.push_back(f.utime);
+      init.angles.push_back(pose->angle);
+      init.t.push_back(pose->t);
+    }
+    if (complete) {
+      for (const auto& [id, c] : rig_.cameras) init.cameras.push_back(c);
+      job->options.initial = std::move(init);
+    }
+  }
+  job->window_utime = history_.back().utime;
+  job->newest_exposure_utime = history_.back().newest_exposure_utime;
+  job->after_finish = finished_;
+  return job;
+}
 
-  PlanarSolveOptions popt;
-  popt.refine = rig_cfg_.reconstruct.refine;
-  PlanarEstimate e;
-  if (obs.cameras.empty()) {
+// Worker thread when async: touches only the job and the planar solver.
+void Reconstructor::ExecutePlanar(PlanarJob* job) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = ThreadCpuMs();
+  PlanarEstimate& e = job->estimate;
+  if (job->obs.cameras.empty()) {
     e.status = -1;
     e.status_name = "NO_OBSERVATIONS";
     e.message = "no camera sees an object point in every keyframe";
   } else {
-    e = planar_->Solve(obs, popt);
+    e = planar_->Solve(job->obs, job->options);
   }
-  if (e.utimes.empty() && e.ok()) {
-    for (int i : sel.indices) e.utimes.push_back(history_[static_cast<std::size_t>(i)].utime);
-  }
+  if (e.utimes.empty() && e.ok()) e.utimes = job->key_utimes;
+  job->execute_ms = WallMs(wall0);
+  job->execute_cpu_ms = ThreadCpuMs() - cpu0;
+}
+
+void Reconstructor::CompletePlanar(PlanarJob* job) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = ThreadCpuMs();
+  PlanarEstimate e = std::move(job->estimate);
+  last_missing_cameras_ = Join(job->missing);
   ++stats_.windows;
   std::string note;
   PlanarEstimate published = e;
@@ -252,7 +404,7 @@ void Reconstructor::SolveWindow() {
     UpdateTrajectory();
     last_ok_window_ = published;
   }
-  if (!missing.empty()) {
+  if (!job->missing.empty()) {
     note += std::string(note.empty() ? "" : "; ") + "cameras without points in every keyframe: " + last_missing_cameras_;
   }
   if (!note.empty()) published.message += std::string(published.message.empty() ? "" : "; ") + note;
@@ -270,21 +422,16 @@ void Reconstructor::SolveWindow() {
     }
     spread = hi - lo;
   }
-  if (refplane_ && rig_cfg_.tags.reference_id &&
-      (last_refplane_utime_ == 0 || Now() - last_refplane_utime_ >= options_.refplane_period_us)) {
-    last_refplane_utime_ = Now();
-    SolveRefplane(sel.indices);
-  }
-  const double solve_ms = WallMs(wall0);
+  const double solve_ms = job->prepare_ms + job->execute_ms + WallMs(wall0);
   stats_.solve_ms.push_back(solve_ms);
-  stats_.solve_cpu_ms.push_back(ThreadCpuMs() - cpu0);
+  stats_.solve_cpu_ms.push_back(job->prepare_cpu_ms + job->execute_cpu_ms + ThreadCpuMs() - cpu0);
   solve_ms_.Add(solve_ms);
-  const double latency_ms = static_cast<double>(Now() - history_.back().newest_exposure_utime) / 1000.0;
-  if (!finished_) {  // the window Finish() solves after the input ended is no live result: not a latency sample
+  const double latency_ms = static_cast<double>(Now() - job->newest_exposure_utime) / 1000.0;
+  if (!job->after_finish) {  // the window Finish() solves after the input ended is no live result
     latency_ms_.Add(latency_ms);
     stats_.latency_ms.Add(latency_ms);
   }
-  sink_->OnPlanar(ToMessage(published, spread, latency_ms, options_.deterministic ? 0.0 : solve_ms));
+  sink_->OnPlanar(ToMessage(published, job->window_utime, spread, latency_ms, options_.deterministic ? 0.0 : solve_ms));
 }
 
 void Reconstructor::UpdateTrajectory() {
@@ -302,16 +449,18 @@ void Reconstructor::UpdateTrajectory() {
   }
 }
 
-void Reconstructor::SolveRefplane(const std::vector<int>& keyframes) {
+std::shared_ptr<Reconstructor::RefplaneJob> Reconstructor::PrepareRefplane(const std::vector<int>& keyframes) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  auto job = std::make_shared<RefplaneJob>();
   const int ref = *rig_cfg_.tags.reference_id;
-  std::vector<std::string> reference;
+  std::vector<std::string>& reference = job->reference;
   for (int c = 0; c < 4; ++c) reference.push_back(sync::PointId(ref, c));
   // Object points at a few keyframes spread over the window (distinct 3-D points "<id>@<utime>").
   std::vector<int> object_frames;
   const int n = static_cast<int>(keyframes.size());
   const int m = std::min(n, options_.refplane_max_object_frames);
   for (int j = 0; j < m; ++j) object_frames.push_back(keyframes[static_cast<std::size_t>(m == 1 ? n - 1 : j * (n - 1) / (m - 1))]);
-  io::Observations obs;
+  io::Observations& obs = job->obs;
   for (std::size_t k = 0; k < camera_ids_.size(); ++k) {
     // Static tags: mean over the keyframes that see them.
     std::map<std::string, std::pair<Eigen::Vector2d, int>> sum;
@@ -344,20 +493,37 @@ void Reconstructor::SolveRefplane(const std::vector<int>& keyframes) {
     obs.cameras.push_back(info);
     obs.frames.push_back(std::move(view));
   }
-  RefplaneEstimate r;
+  job->reference_id = ref;
+  job->utime = history_.back().utime;
+  job->prepare_ms = WallMs(wall0);
+  return job;
+}
+
+// Worker thread when async: touches only the job and the reference-plane solver.
+void Reconstructor::ExecuteRefplane(RefplaneJob* job) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  RefplaneEstimate& r = job->estimate;
+  const io::Observations& obs = job->obs;
   if (obs.frames.size() < 2) {
     r.status = -1;
     r.status_name = "NOT_ENOUGH_VIEWS";
-    r.message = std::to_string(obs.frames.size()) + " camera(s) see the reference tag " + std::to_string(ref) + "; need 2";
+    r.message = std::to_string(obs.frames.size()) + " camera(s) see the reference tag " +
+                std::to_string(job->reference_id) + "; need 2";
   } else {
-    r = refplane_->Solve(obs, reference);
+    r = refplane_->Solve(obs, job->reference);
   }
+  job->execute_ms = WallMs(wall0);
+}
+
+void Reconstructor::CompleteRefplane(RefplaneJob* job) {
+  const RefplaneEstimate& r = job->estimate;
   ++stats_.refplane_solves;
   if (r.ok()) ++stats_.refplane_ok;
+  stats_.refplane_ms.push_back(job->prepare_ms + job->execute_ms);
   last_refplane_status_ = r.status_name;
 
   refplane_t msg{};
-  msg.utime = history_.back().utime;
+  msg.utime = job->utime;
   msg.seq = refplane_seq_++;
   msg.status = r.status;
   msg.status_name = r.status_name;
@@ -388,9 +554,10 @@ void Reconstructor::SolveRefplane(const std::vector<int>& keyframes) {
   sink_->OnRefplane(msg);
 }
 
-planar_motion_t Reconstructor::ToMessage(const PlanarEstimate& e, double spread, double latency_ms, double solve_ms) {
+planar_motion_t Reconstructor::ToMessage(const PlanarEstimate& e, int64_t utime, double spread, double latency_ms,
+                                         double solve_ms) {
   planar_motion_t m{};
-  m.utime = history_.empty() ? 0 : history_.back().utime;
+  m.utime = utime;
   m.seq = planar_seq_++;
   m.status = e.status;
   m.status_name = e.status_name;
@@ -497,6 +664,7 @@ reconstruct_status_t Reconstructor::MakeStatus(const std::string& st) {
 }
 
 void Reconstructor::Tick() {
+  if (async_) PollCompletions();
   const int64_t now = Now();
   if (now <= 0) return;
   if (next_status_utime_ == 0) next_status_utime_ = now + options_.status_period_us;
@@ -508,6 +676,17 @@ void Reconstructor::Tick() {
 
 void Reconstructor::Finish(bool solve_pending) {
   if (finished_) return;
+  if (async_) {
+    // Results of solves already running are still published; a waiting window is solved only if asked.
+    if (solve_pending) {
+      planar_worker_->WaitIdle();
+      refplane_worker_->WaitIdle();
+    }
+    planar_worker_->Stop();
+    refplane_worker_->Stop();
+    PollCompletions();
+    async_ = false;  // from here on every solve runs inline
+  }
   finished_ = true;
   if (!solve_pending) {
     sink_->OnStatus(MakeStatus("stopping"));

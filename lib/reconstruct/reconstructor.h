@@ -23,7 +23,9 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -33,6 +35,8 @@
 #include "common/percentiles.h"
 #include "config/rig_config.h"
 #include "reconstruct/continuity.h"
+#include "reconstruct/keyframes.h"
+#include "reconstruct/solve_worker.h"
 #include "reconstruct/solvers.h"
 #include "rigrecon/planar_motion_t.hpp"
 #include "rigrecon/reconstruct_status_t.hpp"
@@ -58,6 +62,11 @@ struct ReconstructorOptions {
   int64_t sync_max_delay_us = -1;        // FrameSynchronizer max_delay_us (< 0: tolerance + period)
   int64_t backwards_tolerance_us = 200'000;  // validator: how late (out of order) a frame may arrive
   int64_t max_trajectory_frames = 0;     // 0 = keep the whole trajectory (about 50 B per synchronised frame)
+  bool warm_start = true;                // refine each window from the rig estimate once there is one
+                                         // (PlanarSolveOptions::initial); the closed form still runs
+  bool async_solve = false;              // live: solve on two worker threads (planar, reference plane) so that
+                                         // ingest never waits for a solve; results are published from Tick()
+                                         // (or PollCompletions()). false: every solve inline (replay, tests).
   void Check() const;                    // throws InputError
 };
 
@@ -79,8 +88,11 @@ struct ReconstructorStats {
   int64_t reanchored = 0;         // windows that replaced the rig estimate
   int64_t refplane_solves = 0;
   int64_t refplane_ok = 0;
-  std::vector<double> solve_ms;   // wall clock, planar (+ refplane when solved) per window, in order
-  std::vector<double> solve_cpu_ms;  // the same on this thread's CPU clock (robust on a shared machine)
+  int64_t windows_superseded = 0;  // async: a due window replaced a waiting one (never solved)
+  int64_t refplane_skipped = 0;    // async: a due reference-plane solve skipped, the previous one still running
+  std::vector<double> solve_ms;   // wall clock per planar window (selection + solve + merge), in order
+  std::vector<double> solve_cpu_ms;  // the same on the CPU clock of the threads doing it (robust on a shared machine)
+  std::vector<double> refplane_ms;   // wall clock per reference-plane solve (assembly + solve)
   RecentSamples latency_ms{4096}; // clock() at publish - newest exposure of the window
 };
 
@@ -90,6 +102,7 @@ class Reconstructor {
   // outlive the Reconstructor. Throws InputError for a bad configuration.
   Reconstructor(const config::RigConfig& rig, ReconstructorOptions options, PlanarSolver* planar,
                 RefplaneSolver* refplane, ResultSink* sink, std::function<int64_t()> clock);
+  ~Reconstructor();  // stops the workers (async)
 
   // Subscribes this reconstructor's TAGS_ handler (with the validator) on `router`; the router's reject
   // counters are reported in the status messages.
@@ -99,8 +112,15 @@ class Reconstructor {
 
   // The handler (Attach wires it); `frame` already validated.
   void OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo& info);
-  // Publishes the status when due. Call after every message and at least every 100 ms when live.
+  // Publishes finished solves (async) and the status when due. Call after every message and at least every
+  // 100 ms when live.
   void Tick();
+  // Async: publishes the solves the workers have finished (Tick() calls it). No-op otherwise.
+  void PollCompletions();
+  // Async: blocks until both workers are idle, then PollCompletions() (tests; a replay-like async run).
+  void WaitForSolves();
+  // Async: readable when a solve has finished (an eventfd; poll() it next to the bus). -1 otherwise.
+  int completion_fd() const { return completion_fd_; }
   // End of input: flushes the synchroniser, solves a last window if frames are pending (and `solve_pending`;
   // the live service skips it so that it stops within a second), publishes a final status "stopping".
   void Finish(bool solve_pending = true);
@@ -116,11 +136,20 @@ class Reconstructor {
   std::optional<PlanarEstimate> last_window() const { return last_window_; }
 
  private:
+  struct PlanarJob;
+  struct RefplaneJob;
   void OnSynced(sync::SyncedFrame frame);
   void SolveWindow();
-  void SolveRefplane(const std::vector<int>& keyframes);
+  // A window in three steps: Prepare (loop thread: keyframes, observations), Execute (the solver only; a
+  // worker thread when async), Complete (loop thread: merge, trajectory, publish).
+  std::shared_ptr<PlanarJob> PreparePlanar(const KeyframeSelection& sel);
+  void ExecutePlanar(PlanarJob* job);
+  void CompletePlanar(PlanarJob* job);
+  std::shared_ptr<RefplaneJob> PrepareRefplane(const std::vector<int>& keyframes);
+  void ExecuteRefplane(RefplaneJob* job);
+  void CompleteRefplane(RefplaneJob* job);
   void UpdateTrajectory();
-  planar_motion_t ToMessage(const PlanarEstimate& e, double spread, double latency_ms, double solve_ms);
+  planar_motion_t ToMessage(const PlanarEstimate& e, int64_t utime, double spread, double latency_ms, double solve_ms);
   int64_t Now() const { return clock_ ? clock_() : 0; }
 
   config::RigConfig rig_cfg_;
@@ -156,6 +185,13 @@ class Reconstructor {
   RecentSamples solve_ms_{64}, latency_ms_{64};
   ReconstructorStats stats_;
   bool finished_ = false;
+  // Async solving (options_.async_solve): completion queue filled by the workers, drained by PollCompletions.
+  bool async_ = false;
+  int completion_fd_ = -1;
+  std::mutex done_mu_;
+  std::vector<std::shared_ptr<PlanarJob>> planar_done_;
+  std::vector<std::shared_ptr<RefplaneJob>> refplane_done_;
+  std::unique_ptr<SolveWorker> planar_worker_, refplane_worker_;  // last: stopped before the rest goes
 };
 
 // rigrecon.planar_result/1 JSON text (docs/formats.md); with `zero_times` the wall-clock solve time is 0.

@@ -6,10 +6,13 @@
 
 #include <sys/resource.h>
 
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <mutex>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -349,6 +352,126 @@ TEST(Reconstructor, GarbageOnTagsChannelsIsRejectedAndCounted) {
   EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 100 * 1024);  // KiB
   std::printf("rejected: garbage %d truncated %d oversized %d bomb %d unknown %d mismatch %d; maxrss +%ld KiB\n",
               garbage, truncated, oversized, bomb, unknown, mismatch, after.ru_maxrss - before.ru_maxrss);
+}
+
+// Live mode solves on worker threads. Waiting for every solve after each message makes the async path
+// reproduce the inline one exactly: same windows, same messages byte for byte.
+TEST(Reconstructor, AsyncSolvingGivesTheInlineResultsWhenNothingIsSuperseded) {
+  SceneOptions so;
+  so.duration_s = 6;
+  so.noise_px = 0.3;
+  SyntheticRig rig(so);
+  const config::RigConfig cfg = rig.Config(30, 10);
+  const std::vector<Event> events = ToEvents(rig.Events());
+  const auto inline_run = RunPipeline(rig, cfg, events);
+
+  MemorySink sink;
+  OracleSolver oracle(&rig);
+  int64_t now = 0;
+  bus::MessageRouter router;
+  ReconstructorOptions opt;
+  opt.deterministic = true;
+  opt.async_solve = true;
+  Reconstructor rec(cfg, opt, &oracle, nullptr, &sink, [&now] { return now; });
+  ASSERT_GE(rec.completion_fd(), 0);
+  rec.Attach(&router);
+  for (const Event& e : events) {
+    now = e.timestamp;
+    router.Dispatch(e.data.data(), e.data.size(), bus::ReceiveInfo{e.channel, e.timestamp, e.data.size()});
+    rec.WaitForSolves();
+    rec.Tick();
+  }
+  rec.Finish();
+  EXPECT_EQ(rec.stats().windows_superseded, 0);
+  ASSERT_EQ(sink.planar.size(), inline_run->sink.planar.size());
+  ASSERT_GT(sink.planar.size(), 10u);
+  for (std::size_t i = 0; i < sink.planar.size(); ++i) {
+    std::vector<uint8_t> a(static_cast<std::size_t>(sink.planar[i].getEncodedSize()));
+    std::vector<uint8_t> b(static_cast<std::size_t>(inline_run->sink.planar[i].getEncodedSize()));
+    sink.planar[i].encode(a.data(), 0, static_cast<int>(a.size()));
+    inline_run->sink.planar[i].encode(b.data(), 0, static_cast<int>(b.size()));
+    EXPECT_TRUE(a == b) << "window " << i;
+  }
+  EXPECT_EQ(PlanarResultJson(rec.RigEstimate(), true), PlanarResultJson(inline_run->estimate, true));
+}
+
+// A solver that holds every call until released (or 20 s pass, so a broken build fails instead of hanging).
+class BlockingSolver : public PlanarSolver {
+ public:
+  explicit BlockingSolver(PlanarSolver* inner) : inner_(inner) {}
+  PlanarEstimate Solve(const io::Observations& obs, const PlanarSolveOptions& options) override {
+    std::unique_lock<std::mutex> lock(mu_);
+    ++entered_;
+    cv_.notify_all();
+    cv_.wait_for(lock, std::chrono::seconds(20), [this] { return released_; });
+    lock.unlock();
+    return inner_->Solve(obs, options);
+  }
+  void Release() {
+    std::lock_guard<std::mutex> lock(mu_);
+    released_ = true;
+    cv_.notify_all();
+  }
+  bool WaitEntered(int n) {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_for(lock, std::chrono::seconds(20), [&] { return entered_ >= n; });
+  }
+  int entered() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return entered_;
+  }
+
+ private:
+  PlanarSolver* inner_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  int entered_ = 0;
+  bool released_ = false;
+};
+
+// The point of the workers: while a solve is stuck, every frame is still ingested and synchronised, due
+// windows wait in one slot (the newest replacing older ones), and nothing is lost on the input side.
+TEST(Reconstructor, AsyncIngestNeverWaitsForASlowSolve) {
+  SceneOptions so;
+  so.duration_s = 6;
+  SyntheticRig rig(so);
+  const config::RigConfig cfg = rig.Config(30, 10);
+  const std::vector<Event> events = ToEvents(rig.Events());
+  MemorySink sink;
+  OracleSolver oracle(&rig);
+  BlockingSolver blocking(&oracle);
+  int64_t now = 0;
+  bus::MessageRouter router;
+  ReconstructorOptions opt;
+  opt.async_solve = true;
+  auto rec = std::make_unique<Reconstructor>(cfg, opt, &blocking, nullptr, &sink, [&now] { return now; });
+  rec->Attach(&router);
+  for (const Event& e : events) {
+    now = e.timestamp;
+    router.Dispatch(e.data.data(), e.data.size(), bus::ReceiveInfo{e.channel, e.timestamp, e.data.size()});
+    rec->Tick();
+  }
+  // All input went through while the first solve was held.
+  ASSERT_TRUE(blocking.WaitEntered(1));
+  EXPECT_EQ(blocking.entered(), 1);
+  EXPECT_GE(rec->stats().synced_frames, 175);  // 6 s at 30 Hz
+  EXPECT_EQ(rec->stats().windows, 0);          // nothing completed yet
+  EXPECT_TRUE(sink.planar.empty());
+  // 30-frame window, step 10: windows due at frames 30, 40, ..., 170 -> 1 running, 1 waiting, the rest superseded.
+  EXPECT_GE(rec->stats().windows_superseded, 12);
+  blocking.Release();
+  rec->WaitForSolves();
+  EXPECT_EQ(blocking.entered(), 2);  // the running one and the newest waiting one
+  EXPECT_EQ(rec->stats().windows, 2);
+  EXPECT_EQ(rec->stats().windows_ok, 2);
+  ASSERT_EQ(sink.planar.size(), 2u);
+  EXPECT_LT(sink.planar[0].utime, sink.planar[1].utime);
+  // The trajectory covers every synchronised frame up to the newest one although only 2 windows were solved.
+  EXPECT_GE(rec->trajectory().size(), static_cast<std::size_t>(rec->stats().synced_frames - 2));
+  // Stopping with nothing pending joins the workers promptly.
+  rec->Finish(/*solve_pending=*/false);
+  EXPECT_EQ(sink.status.back().state, "stopping");
+  rec.reset();
 }
 
 }  // namespace

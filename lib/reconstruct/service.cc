@@ -154,14 +154,15 @@ int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolv
   BusSink sink(&bus, names, log_sink.get());
   ReconstructorOptions ropt;
   ropt.deterministic = false;
+  ropt.async_solve = true;  // solves on worker threads: ingest and the sync never wait for a solve
   Reconstructor rec(rig, ropt, planar, refplane, &sink, [] { return NowUtime(); });
   rec.Attach(&bus);
   log->info("listening on {} for {} ({} cameras), window {} step {}", url, names.TagsPattern(), rig.cameras.size(),
             rig.reconstruct.window, rig.reconstruct.step);
   bool stop = false;
   while (!stop) {
-    pollfd fds[2] = {{bus.Fileno(), POLLIN, 0}, {sfd, POLLIN, 0}};
-    const int r = poll(fds, 2, 100);
+    pollfd fds[3] = {{bus.Fileno(), POLLIN, 0}, {sfd, POLLIN, 0}, {rec.completion_fd(), POLLIN, 0}};
+    const int r = poll(fds, 3, 100);
     now = NowUtime();
     if (r < 0 && errno != EINTR) {
       log->error("poll: {}", std::strerror(errno));
@@ -187,9 +188,11 @@ int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolv
   auto pct = [&](double p) {
     return solve.empty() ? 0.0 : solve[std::min(solve.size() - 1, static_cast<std::size_t>(p / 100 * solve.size()))];
   };
-  log->info("stopped: {} synchronised frames, {} windows ({} OK), final estimate {}; latency exposure->publish "
-            "p50 {:.1f} ms p99 {:.1f} ms; window time p50 {:.1f} ms p99 {:.1f} ms",
-            rec.stats().synced_frames, rec.stats().windows, rec.stats().windows_ok, est.status_name,
+  log->info("stopped: {} synchronised frames, {} windows ({} OK, {} superseded before solving), {} reference-plane "
+            "solves ({} skipped busy), final estimate {}; latency exposure->publish p50 {:.1f} ms p99 {:.1f} ms; "
+            "window time p50 {:.1f} ms p99 {:.1f} ms",
+            rec.stats().synced_frames, rec.stats().windows, rec.stats().windows_ok, rec.stats().windows_superseded,
+            rec.stats().refplane_solves, rec.stats().refplane_skipped, est.status_name,
             rec.stats().latency_ms.Percentile(50), rec.stats().latency_ms.Percentile(99), pct(50), pct(99));
   if (!options.out_json.empty()) {
     io::WriteTextFile(options.out_json, PlanarResultJson(est, false));

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,12 @@ struct PlanarEstimate {
 
 struct PlanarSolveOptions {
   bool refine = true;  // nonlinear least squares after the closed form (MATH C.1: refine by default)
+  // Optional warm start for the refinement: the accumulated rig estimate (cameras with their object points,
+  // axis frame) and a pose for every frame of the window (utimes/angles/t). The cameras are static, so once
+  // the rig is known the window's optimum is close to it; starting there the refinement converges in a few
+  // iterations even where the closed form is ill-conditioned (smooth motion, MATH C.1). Used only when the
+  // closed form is not structurally degenerate, and accepted only at the noise floor.
+  std::optional<PlanarEstimate> initial;
 };
 
 class PlanarSolver {

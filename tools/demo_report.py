@@ -8,6 +8,7 @@ Writes summary.json. Exit status 0 = every bound met, 1 = a bound exceeded, 2 = 
 import json
 import math
 import os
+import re
 import sys
 
 # Bounds on the accuracy of the final rig estimate, per preset. Documented in README.md. The small preset
@@ -53,6 +54,56 @@ def find(d, *names, default=None):
             if r is not None:
                 return r
     return default
+
+
+def rig_reconstruct_settings(out):
+    """window, step and frame period (s) from the rendered rig.yaml's reconstruct section."""
+    vals = {"window": 60, "step": 10, "period_us": 33333}
+    try:
+        with open(os.path.join(out, "rig", "rig.yaml"), encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError:
+        return vals
+    section = text.split("\nreconstruct:", 1)[-1]
+    for key in vals:
+        m = re.search(r"^\s+" + key + r":\s*([0-9]+)", section, re.M)
+        if m:
+            vals[key] = int(m.group(1))
+    return vals
+
+
+def kill_test_rows(out, logs):
+    """--kill-test: a capture daemon SIGKILLed and restarted mid-run (tools/demo writes kill_test.json).
+
+    Checked from the recorded results: windows keep being published while the camera is away (with the
+    camera reported missing, status "degraded"), and after the restart the first window with the camera back
+    comes within one window + one step of frames, plus 1 s for the daemon's start-up and the synchroniser.
+    """
+    kt = load(os.path.join(out, "kill_test.json")) if os.path.exists(os.path.join(out, "kill_test.json")) else None
+    if not kt:
+        return None
+    cam, t_kill, t_up = kt["camera"], kt["killed_utime"], kt["restarted_utime"]
+    rs = rig_reconstruct_settings(out)
+    bound_s = (rs["window"] + rs["step"]) * rs["period_us"] / 1e6 + 1.0
+    planar = logs.get("planar_timeline", [])
+    status = logs.get("status_timeline", [])
+    during = [p for p in planar if t_kill + 500_000 < p[0] < t_up]
+    during_missing = [p for p in during if cam in p[2].split(",")]
+    degraded = [s for s in status if t_kill < s[0] <= t_up + 1_000_000 and s[1] == "degraded"]
+    back = [p for p in planar if p[0] > t_up and cam not in p[2].split(",")]
+    recovery_s = (back[0][0] - t_up) / 1e6 if back else float("inf")
+    rows = [
+        (f"kill test: windows while {cam} was down (camera missing)", f"{len(during)} ({len(during_missing)})", None),
+        ("kill test: 'degraded' status messages", f"{len(degraded)}", None),
+        (f"kill test: restart -> first window with {cam}", f"{recovery_s:.2f} s", f"{bound_s:.2f}"),
+    ]
+    checks = {
+        "kill_windows_during_outage_missing": 0 if during and len(during_missing) == len(during) else 1,
+        "kill_degraded_reported": 0 if degraded else 1,
+        "kill_recovery_s": recovery_s,
+    }
+    bounds = {"kill_windows_during_outage_missing": 0, "kill_degraded_reported": 0, "kill_recovery_s": bound_s}
+    return {"rows": rows, "checks": checks, "bounds": bounds}
 
 
 def main():
@@ -106,7 +157,13 @@ def main():
         "reprojection_rms_px": rms,
         "frames_dropped_frac": drop_frac,
     }
-    failed = [k for k, v in checks.items() if not (isinstance(v, (int, float)) and v <= BOUNDS[k])]
+    bounds = dict(BOUNDS)
+    kill = kill_test_rows(out, logs)
+    if kill:
+        rows += kill["rows"]
+        checks.update(kill["checks"])
+        bounds.update(kill["bounds"])
+    failed = [k for k, v in checks.items() if not (isinstance(v, (int, float)) and v <= bounds[k])]
     width = max(len(r[0]) for r in rows)
     print(f"\nrigrecon demo ({preset}): planar status {result.get('status')}")
     print("-" * (width + 32))
@@ -115,7 +172,7 @@ def main():
         print(f"{name:<{width}}  {value:>18}  {b}")
     print("-" * (width + 32))
     summary = {"format": "rigrecon.demo_summary/1", "preset": preset, "planar_status": result.get("status"),
-               "values": checks, "bounds": BOUNDS, "failed": failed,
+               "values": checks, "bounds": bounds, "failed": failed,
                "latency_ms": {"p50": lat50, "p99": lat99}}
     with open(os.path.join(out, "summary.json"), "w", encoding="utf-8") as fh:
         json.dump(summary, fh, indent=2)

@@ -33,10 +33,22 @@ LogSummary SummarizeLog(const std::string& path, const bus::ChannelNames& names)
   router.Add<capture_status_t>(names.CaptureStatusPattern(),
                                [&](const capture_status_t& m, const bus::ReceiveInfo&) { s.last_capture_status[m.camera_id] = m; });
   router.Add<reconstruct_status_t>(bus::RegexEscape(names.ReconstructStatus()),
-                                   [&](const reconstruct_status_t& m, const bus::ReceiveInfo&) { s.last_reconstruct_status = m; });
+                                   [&](const reconstruct_status_t& m, const bus::ReceiveInfo&) {
+                                     s.last_reconstruct_status = m;
+                                     s.status_timeline.emplace_back(m.utime, m.state);
+                                   });
   router.Add<planar_motion_t>(bus::RegexEscape(names.PlanarMotion()), [&](const planar_motion_t& m, const bus::ReceiveInfo&) {
     ++s.planar_messages;
     if (m.status == 0) ++s.planar_ok;
+    // Reconstructor's note: "cameras without points in every keyframe: cam0,cam1" (up to the next "; ").
+    LogSummary::PlanarEntry e{m.utime, m.status_name, ""};
+    const std::string key = "cameras without points in every keyframe: ";
+    const auto at = m.message.find(key);
+    if (at != std::string::npos) {
+      const auto from = at + key.size();
+      e.missing_cameras = m.message.substr(from, m.message.find("; ", from) - from);
+    }
+    s.planar_timeline.push_back(std::move(e));
   });
   router.Add<refplane_t>(bus::RegexEscape(names.RefPlane()), [&](const refplane_t& m, const bus::ReceiveInfo&) {
     ++s.refplane_messages;
@@ -80,6 +92,10 @@ std::string LogSummaryToJson(const LogSummary& s) {
                                {"latency_ms_p50", r.latency_ms_p50}, {"latency_ms_p99", r.latency_ms_p99}};
   }
   j["planar_messages"] = s.planar_messages;
+  j["status_timeline"] = nlohmann::json::array();
+  for (const auto& [utime, state] : s.status_timeline) j["status_timeline"].push_back({utime, state});
+  j["planar_timeline"] = nlohmann::json::array();
+  for (const auto& e : s.planar_timeline) j["planar_timeline"].push_back({e.utime, e.status_name, e.missing_cameras});
   j["planar_ok"] = s.planar_ok;
   j["refplane_messages"] = s.refplane_messages;
   j["refplane_ok"] = s.refplane_ok;

@@ -5,6 +5,8 @@
 
 #include <cstdint>
 #include <map>
+#include <utility>
+#include <vector>
 #include <optional>
 #include <string>
 
@@ -30,6 +32,16 @@ struct LogSummary {
   std::map<std::string, capture_status_t> last_capture_status;
   std::optional<reconstruct_status_t> last_reconstruct_status;
   int64_t planar_messages = 0, planar_ok = 0, refplane_messages = 0, refplane_ok = 0;
+  // Every reconstruct_status_t: (utime µs, state), and every planar_motion_t: (utime µs, status name, the
+  // cameras the window had no points of, from its message), in log order (fault timelines, e.g. the demo's
+  // --kill-test).
+  std::vector<std::pair<int64_t, std::string>> status_timeline;
+  struct PlanarEntry {
+    int64_t utime = 0;
+    std::string status_name;
+    std::string missing_cameras;  // comma-separated, empty when every camera took part
+  };
+  std::vector<PlanarEntry> planar_timeline;
 };
 
 // Throws InputError if the log cannot be opened.

@@ -34,12 +34,19 @@ TEST(LogSummary, CountsFramesGapsRestartsAndStatus) {
     Write(log, "CAPTURE_STATUS_cam1", bus::testing::MakeCaptureStatus(), t++);
     Write(log, "RECONSTRUCT_STATUS", bus::testing::MakeReconstructStatus(), t++);
     Write(log, "PLANAR_MOTION", bus::testing::MakePlanarMotion(), t++);
+    reconstruct_status_t degraded = bus::testing::MakeReconstructStatus();
+    degraded.state = "degraded";
+    degraded.utime += 1'000'000;
+    Write(log, "RECONSTRUCT_STATUS", degraded, t++);
+    planar_motion_t missing = bus::testing::MakePlanarMotion();
+    missing.message = "ok; cameras without points in every keyframe: cam0,cam2; more";
+    Write(log, "PLANAR_MOTION", missing, t++);
     const uint8_t garbage[5] = {1, 2, 3, 4, 5};
     lcm::LogEvent ev{0, t++, "TAGS_cam0", 5, const_cast<uint8_t*>(garbage)};
     log.writeEvent(&ev);
   }
   const LogSummary s = SummarizeLog(path, {});
-  EXPECT_EQ(s.events, 12);
+  EXPECT_EQ(s.events, 14);
   EXPECT_EQ(s.rejected, 1);
   EXPECT_EQ(s.cameras.at("cam0").frames, 7);
   EXPECT_EQ(s.cameras.at("cam0").seq_gaps, 1);
@@ -48,8 +55,14 @@ TEST(LogSummary, CountsFramesGapsRestartsAndStatus) {
   EXPECT_EQ(s.cameras.at("cam1").frames, 1);
   EXPECT_EQ(s.last_capture_status.at("cam1").dropped, 1);
   ASSERT_TRUE(s.last_reconstruct_status.has_value());
-  EXPECT_EQ(s.planar_messages, 1);
-  EXPECT_EQ(s.planar_ok, 1);
+  EXPECT_EQ(s.planar_messages, 2);
+  EXPECT_EQ(s.planar_ok, 2);
+  ASSERT_EQ(s.status_timeline.size(), 2u);
+  EXPECT_EQ(s.status_timeline[1].second, "degraded");
+  EXPECT_EQ(s.status_timeline[1].first - s.status_timeline[0].first, 1'000'000);
+  ASSERT_EQ(s.planar_timeline.size(), 2u);
+  EXPECT_EQ(s.planar_timeline[0].missing_cameras, "");
+  EXPECT_EQ(s.planar_timeline[1].missing_cameras, "cam0,cam2");
   EXPECT_NE(LogSummaryToJson(s).find("\"seq_gaps\": 1"), std::string::npos);
   std::filesystem::remove(path);
   EXPECT_THROW(SummarizeLog("/nonexistent.lcm", {}), InputError);

@@ -2,7 +2,7 @@
 rigrecon_add_library(planar
   SOURCES planar_solver.cc planar_scene.cc planar_eval.cc planar_refine.cc planar_result_io.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen
-  PRIVATE_DEPS Ceres::ceres)
+  PRIVATE_DEPS rigrecon::linalg Ceres::ceres)
 
 rigrecon_add_test(planar_solver_test SOURCES planar_solver_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_degenerate_test SOURCES planar_degenerate_test.cc DEPS rigrecon::planar)

@@ -4,7 +4,10 @@
 #include <limits>
 #include <map>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+#include <Eigen/LU>  // 2x2 inverse() / determinant() only
+
+#include "linalg/linalg.h"
 
 namespace rigrecon::planar {
 namespace {
@@ -131,7 +134,7 @@ PlanarErrors Score(const PlanarMotionSolution& al, const PlanarMotionSolution& g
     ++e.num_cameras;
     const Eigen::Matrix<double, 2, 3> Cg = cg->P.leftCols<3>();
     e.camera_rel = std::max(e.camera_rel, (Cg - c.P.leftCols<3>()).norm() / Cg.norm());
-    const double c2 = Eigen::JacobiSVD<Eigen::MatrixXd>(Cg).singularValues()[0];
+    const double c2 = linalg::JacobiSvd(Cg).singular_values[0];
     e.camera_translation_rel =
         std::max(e.camera_translation_rel, (cg->P.col(3) - c.P.col(3)).norm() / (c2 * spread));
   }
@@ -230,7 +233,7 @@ PlanarErrors EvaluatePlanarSolution(const PlanarMotionSolution& estimate_in, con
       b.segment<2>(r) = gt.t.col(fg);
       r += 2;
     }
-    const Eigen::VectorXd x = A.colPivHouseholderQr().solve(b);
+    const Eigen::VectorXd x = linalg::SolveLeastSquares(A, b);
     PlanarGauge g;
     g.eps = eps;
     g.phi = phi;
@@ -273,8 +276,8 @@ bool AlignToPrevious(const PlanarMotionSolution& previous, PlanarMotionSolution*
     ++shared_cameras;
   }
   if (shared_cameras == 0) return fail("no camera shared with the previous solution");
-  Eigen::JacobiSVD<Eigen::Matrix2d> csvd(CtC);
-  if (!(csvd.singularValues()[1] > 1e-12 * csvd.singularValues()[0]))
+  const Eigen::VectorXd csv = linalg::JacobiSvd(CtC).singular_values;
+  if (!(csv[1] > 1e-12 * csv[0]))
     return fail("the shared cameras do not fix the planar frame (all view along the motion plane)");
   const Eigen::Matrix2d A_P_general = (CtC.inverse() * CtD).inverse();
   const int eps = Sign(A_P_general.determinant());
@@ -292,9 +295,9 @@ bool AlignToPrevious(const PlanarMotionSolution& previous, PlanarMotionSolution*
     A.block<2, 2>(2 * i, 2) = Eigen::Matrix2d::Identity();
     b.segment<2>(2 * i) = pairs[i].ref.head<2>();
   }
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
-  if (qr.rank() < 4) return fail("the shared points coincide in the plane");
-  const Eigen::Vector4d x = qr.solve(b);
+  int rank = 0;
+  const Eigen::Vector4d x = linalg::SolveLeastSquares(A, b, &rank);
+  if (rank < 4) return fail("the shared points coincide in the plane");
   PlanarGauge g;
   g.eps = eps;
   g.A_S = (x[0] * Eigen::Matrix2d::Identity() + x[1] * kJ) * D;

@@ -3,13 +3,14 @@
 #include <chrono>
 #include <cmath>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
 #include "common/check.h"
+#include "linalg/linalg.h"
 #include "planar/refine_cost.h"
 
 namespace rigrecon::planar {
@@ -48,14 +49,14 @@ bool RefinePlanarMotion(const PlanarMotionProblem& problem, const PlanarRefineOp
   for (std::size_t k = 0; k < K; ++k) {
     const auto& c = solution->cameras[k];
     // Nearest scaled-orthographic camera: C = rho [r1; r2], R = [r1; r2; r1 x r2] by SVD of C.
-    Eigen::JacobiSVD<Eigen::Matrix<double, 2, 3>> svd(c.P.leftCols<3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const double rho = 0.5 * (svd.singularValues()[0] + svd.singularValues()[1]);
+    const linalg::Svd svd = linalg::JacobiSvd(c.P.leftCols<3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const double rho = 0.5 * (svd.singular_values[0] + svd.singular_values[1]);
     if (!(rho > 0.0)) {
       summary->message = "camera with zero scale";
       return false;
     }
     Eigen::Matrix3d R;
-    R.topRows<2>() = svd.matrixU() * svd.matrixV().leftCols<2>().transpose();
+    R.topRows<2>() = svd.U * svd.V.leftCols<2>().transpose();
     R.row(2) = R.row(0).cross(R.row(1));
     double aa[3];
     ceres::RotationMatrixToAngleAxis(R.data(), aa);  // column-major

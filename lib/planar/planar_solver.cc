@@ -7,7 +7,10 @@
 #include <random>
 #include <sstream>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+#include <Eigen/LU>  // 2x2 / 4x4 inverse() only (closed form)
+
+#include "linalg/linalg.h"
 
 #include "common/check.h"
 
@@ -43,24 +46,22 @@ void SubspaceIteration(const Eigen::MatrixXd& W, int l, int max_iterations, doub
   Eigen::MatrixXd Y = W * omega.topRows(C);
   Eigen::MatrixXd Q(F, l);
   Eigen::VectorXd previous = Eigen::VectorXd::Zero(l);
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr;
+  linalg::SymmetricEigen eig;
   int it = 0;
   for (;;) {
-    qr.compute(Y);
-    Q = qr.householderQ() * Eigen::MatrixXd::Identity(F, l);
+    Q = linalg::HouseholderQ(Y);                    // F x l
     *Z = W.transpose() * Q;                         // C x l
     const Eigen::MatrixXd G = Z->transpose() * *Z;  // l x l = Q^T W W^T Q
-    eig.compute(G);
+    eig = linalg::SymmetricEig(G);
     ++it;
-    Eigen::VectorXd ritz = eig.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
+    Eigen::VectorXd ritz = eig.values.reverse().cwiseMax(0.0).cwiseSqrt();
     double change = 0.0;
     for (int i = 0; i < std::min(l, 5); ++i) change = std::max(change, std::abs(ritz[i] - previous[i]));
     previous = ritz;
     if ((it >= 2 && change <= tolerance * std::max(ritz[0], 1e-300)) || it >= max_iterations) break;
     Y = W * *Z;
   }
-  const Eigen::MatrixXd E = eig.eigenvectors().rowwise().reverse();
+  const Eigen::MatrixXd E = eig.vectors.rowwise().reverse();
   *U = Q * E;
   *Z = *Z * E;
   *sv = previous;
@@ -122,7 +123,7 @@ bool FixAxisShiftsFromSharedIds(PlanarMotionSolution* s) {
     A(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(rows[i][1])) = -1.0;
     rhs[static_cast<Eigen::Index>(i)] = rows[i][2];
   }
-  const Eigen::VectorXd beta = A.completeOrthogonalDecomposition().solve(rhs);  // min-norm
+  const Eigen::VectorXd beta = linalg::SolveMinNorm(A, rhs);  // min-norm
   for (int k = 0; k < K; ++k) {
     auto& c = s->cameras[static_cast<std::size_t>(k)];
     c.points.row(2).array() += beta[k];
@@ -300,9 +301,9 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
   bool two_points = (C == 4);
   if (two_points) {
     // Sec 5.1: rank 4 + the ones column; Mh = orth([U_4, 1]).
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd(W, Eigen::ComputeThinU);
-    sv = svd.singularValues();
-    const Eigen::MatrixXd U4 = svd.matrixU();
+    const linalg::Svd svd = linalg::JacobiSvd(W, Eigen::ComputeThinU);
+    sv = svd.singular_values;
+    const Eigen::MatrixXd U4 = svd.U;
     Eigen::VectorXd ones = Eigen::VectorXd::Ones(F);
     Eigen::VectorXd n1 = ones - U4 * (U4.transpose() * ones);
     const double n1_norm = n1.norm();
@@ -313,9 +314,9 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
     Mh.leftCols<4>() = U4;
     Mh.col(4) = n1 / n1_norm;
   } else if (options.factorization == PlanarFactorization::kFullSvd || std::min(F, C) <= 12) {
-    Eigen::BDCSVD<Eigen::MatrixXd> svd(W, Eigen::ComputeThinU);
-    sv = svd.singularValues();
-    Mh = svd.matrixU().leftCols<5>();
+    const linalg::Svd svd = linalg::BdcSvd(W, Eigen::ComputeThinU);
+    sv = svd.singular_values;
+    Mh = svd.U.leftCols<5>();
   } else {
     const int l = std::min({10, F, C});
     Eigen::MatrixXd U, Z;
@@ -397,8 +398,8 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
     for (int i = 0; i < 5; ++i)
       for (int j = i; j < 5; ++j) Tsys(f, c++) = Mh(f, i) * Mh(f, j) * (i == j ? 1.0 : 2.0);
   }
-  Eigen::JacobiSVD<Eigen::MatrixXd> tsvd(Tsys, Eigen::ComputeFullV);
-  const Eigen::VectorXd& ts = tsvd.singularValues();
+  const linalg::Svd tsvd = linalg::JacobiSvd(Tsys, Eigen::ComputeFullV);
+  const Eigen::VectorXd& ts = tsvd.singular_values;
   summary->trig_sv = {ts[12] / ts[0], ts[13] / ts[0], ts[14] / ts[0]};
   summary->trig_ratio = ts[13] > 0.0 ? ts[14] / ts[13] : 1.0;
   summary->trig_conditioning = ts[13] / ts[0];
@@ -409,15 +410,14 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
        << ", s14/s1 = " << summary->trig_conditioning << " (too few distinct angles in the window)";
     return finish(Fail(summary, PlanarMotionStatus::kTrigIllConditioned, os.str()));
   }
-  Matrix5d Y = SymmetricFromVector(tsvd.matrixV().col(14));
+  Matrix5d Y = SymmetricFromVector(tsvd.V.col(14));
   if (summary->trig_ratio > options.trig_search_ratio) {
     // Weakly determined null space (smooth motion, MATH C.1): the true Y has rank 3 (A.2 step 3), a generic
     // member of the 2-D near-null space span(v15, v14) has rank 5. Pick the member closest to rank 3.
-    const Matrix5d Y15 = Y, Y14 = SymmetricFromVector(tsvd.matrixV().col(13));
+    const Matrix5d Y15 = Y, Y14 = SymmetricFromVector(tsvd.V.col(13));
     auto rank3_defect = [&](double th) {
       const Matrix5d Yt = std::cos(th) * Y15 + std::sin(th) * Y14;
-      Eigen::Matrix<double, 5, 1> ev = Eigen::SelfAdjointEigenSolver<Matrix5d>(Yt, Eigen::EigenvaluesOnly)
-                                           .eigenvalues().cwiseAbs();
+      Eigen::Matrix<double, 5, 1> ev = linalg::SymmetricEig(Yt, /*vectors=*/false).values.cwiseAbs();
       std::sort(ev.data(), ev.data() + 5);
       return (ev[0] * ev[0] + ev[1] * ev[1]) / ev.squaredNorm();
     };
@@ -439,26 +439,26 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
     summary->trig_searched = true;
   }
   const Vector5d u = Mh.transpose() * Eigen::VectorXd::Ones(F);  // Mh u = 1 (Eq 9 linear part)
-  Eigen::SelfAdjointEigenSolver<Matrix5d> yeig(Y);
+  const linalg::SymmetricEigen yeig = linalg::SymmetricEig(Y);
   // Pseudo-inverse on the 3 eigenvalues of largest magnitude (Y has rank 3, signature (2,1)).
   std::array<int, 5> order{0, 1, 2, 3, 4};
   std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return std::abs(yeig.eigenvalues()[a]) > std::abs(yeig.eigenvalues()[b]);
+    return std::abs(yeig.values[a]) > std::abs(yeig.values[b]);
   });
   Matrix5d Yp = Matrix5d::Zero();
   for (int i = 0; i < 3; ++i) {
-    const Vector5d e = yeig.eigenvectors().col(order[static_cast<std::size_t>(i)]);
-    Yp += e * e.transpose() / yeig.eigenvalues()[order[static_cast<std::size_t>(i)]];
+    const Vector5d e = yeig.vectors.col(order[static_cast<std::size_t>(i)]);
+    Yp += e * e.transpose() / yeig.values[order[static_cast<std::size_t>(i)]];
   }
   const Matrix5d X = u * u.transpose() - (u.dot(Yp * u)) * Y;  // MATH A.2 step 3
-  Eigen::SelfAdjointEigenSolver<Matrix5d> xeig(X);
-  const double l1 = xeig.eigenvalues()[4], l2 = xeig.eigenvalues()[3];
+  const linalg::SymmetricEigen xeig = linalg::SymmetricEig(X);
+  const double l1 = xeig.values[4], l2 = xeig.values[3];
   if (!(l2 > 1e-12 * std::max(l1, 1e-300)) || !std::isfinite(l1)) {
     return finish(Fail(summary, PlanarMotionStatus::kNumericalFailure,
                        "trigonometric step: X = q1 q1^T + q3 q3^T is not positive of rank 2"));
   }
-  Vector5d q1 = xeig.eigenvectors().col(4) * std::sqrt(l1);
-  Vector5d q3 = xeig.eigenvectors().col(3) * std::sqrt(l2);
+  Vector5d q1 = xeig.vectors.col(4) * std::sqrt(l1);
+  Vector5d q3 = xeig.vectors.col(3) * std::sqrt(l2);
   {  // Gauge alpha_1 = 0.
     const double th = std::atan2(Mh.row(0).dot(q3), Mh.row(0).dot(q1));
     const Vector5d a = std::cos(th) * q1 + std::sin(th) * q3;
@@ -477,16 +477,15 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
   {
     Eigen::Matrix<double, 5, 3> G3;
     G3 << q1, q2, q3;
-    Eigen::HouseholderQR<Eigen::Matrix<double, 5, 3>> qr(G3);
-    const Matrix5d Qfull = qr.householderQ();
+    const Matrix5d Qfull = linalg::HouseholderQ(G3, /*thin=*/false);
     Qtrig << q1, q2, q3, Qfull.col(3), Qfull.col(4);
   }
-  Eigen::FullPivLU<Matrix5d> qlu(Qtrig);
-  if (qlu.rank() < 5) {
+  bool qtrig_invertible = false;
+  const Eigen::MatrixXd At = linalg::SolveFullPivLu(Qtrig, Ah, &qtrig_invertible);  // 5 x C
+  if (!qtrig_invertible) {
     return finish(Fail(summary, PlanarMotionStatus::kNumericalFailure, "Q_trig is singular (q1, q2, q3 dependent)"));
   }
   const Eigen::MatrixXd Mt = Mh * Qtrig;     // F x 5: [c, 1-c, s, m4, m5]
-  const Eigen::MatrixXd At = qlu.solve(Ah);  // 5 x C
   summary->trig_ms = Ms(t_trig, Clock::now());
 
   // ---- A.3 / A.4: E columns and per-camera planar rows pt_r (averaged over the camera's points).
@@ -497,8 +496,8 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
       for (int n = 0; n < cw.num_points; ++n) sum += At.block<2, 1>(3, cw.first_column + 2 * n + r);
       cw.Pt.col(r) = sum / cw.num_points;
     }
-    Eigen::JacobiSVD<Eigen::Matrix2d> s2(cw.Pt);
-    cw.pt_conditioning = s2.singularValues()[0] > 0 ? s2.singularValues()[1] / s2.singularValues()[0] : 0.0;
+    const Eigen::VectorXd s2 = linalg::JacobiSvd(cw.Pt).singular_values;
+    cw.pt_conditioning = s2[0] > 0 ? s2[1] / s2[0] : 0.0;
     if (cw.pt_conditioning >= options.min_in_plane_conditioning && cw.pt_conditioning > 1e-12) {
       Eigen::Matrix2d Ebar = Eigen::Matrix2d::Zero();
       for (int n = 0; n < cw.num_points; ++n)
@@ -586,17 +585,16 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
         R(3 * k + e, 3 + k) = -Nk(ij[e][0], ij[e][1]);
       }
     }
-    Eigen::JacobiSVD<Eigen::MatrixXd> rsvd(R, Eigen::ComputeFullV);
-    const Eigen::VectorXd v = rsvd.matrixV().col(2 + K);
+    const Eigen::VectorXd v = linalg::JacobiSvd(R, Eigen::ComputeFullV).V.col(2 + K);
     Eigen::Matrix2d G;
     G << v[0], v[1], v[1], v[2];
     if (G.trace() < 0) G = -G;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> geig(G);
-    if (!(geig.eigenvalues()[0] > 1e-12 * std::abs(geig.eigenvalues()[1]))) {
+    const linalg::SymmetricEigen geig = linalg::SymmetricEig(G);
+    if (!(geig.values[0] > 1e-12 * std::abs(geig.values[1]))) {
       return finish(Fail(summary, PlanarMotionStatus::kNumericalFailure,
                          "registration (A.6): G = Q22^T Q22 is not positive definite"));
     }
-    Q22 = geig.eigenvalues().cwiseSqrt().asDiagonal() * geig.eigenvectors().transpose();
+    Q22 = geig.values.cwiseSqrt().asDiagonal() * geig.vectors.transpose();
     // Reflection of Q22 (not a gauge): keep the one for which every Pi^(k) is a proper similarity of Q22 Pt^k.
     double best = std::numeric_limits<double>::infinity();
     Eigen::Matrix2d best_Q = Q22;
@@ -609,7 +607,7 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
         A.col(0) = B.reshaped();
         A.col(1) = JB.reshaped();
         const Eigen::Vector4d target = cw.Pi_own.reshaped();
-        const Eigen::Vector2d pq = A.colPivHouseholderQr().solve(target);
+        const Eigen::Vector2d pq = linalg::SolveLeastSquares(A, target);
         res += (A * pq - target).squaredNorm() / std::max(target.squaredNorm(), 1e-300);
       }
       if (res < best) {
@@ -624,10 +622,10 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
   double mean_rho = 0.0;
   for (CameraWork& cw : cams) {
     cw.Pi = Q22 * cw.Pt;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> neig(cw.Pi.transpose() * cw.Pi);
-    const double lmin = std::max(neig.eigenvalues()[0], 0.0), lmax = neig.eigenvalues()[1];
+    const linalg::SymmetricEigen neig = linalg::SymmetricEig(cw.Pi.transpose() * cw.Pi);
+    const double lmin = std::max(neig.values[0], 0.0), lmax = neig.values[1];
     cw.rho = std::sqrt(lmax);
-    cw.w = std::sqrt(std::max(lmax - lmin, 0.0)) * neig.eigenvectors().col(0);
+    cw.w = std::sqrt(std::max(lmax - lmin, 0.0)) * neig.vectors.col(0);
     mean_rho += cw.rho / K;
   }
   if (!(mean_rho > 0.0) || !std::isfinite(mean_rho)) {
@@ -672,11 +670,11 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
     H += cw.num_points * bl.B.transpose() * bl.Mproj * bl.B;
     hg += bl.B.transpose() * bl.Mproj * rhs_sum;
   }
-  Eigen::JacobiSVD<Eigen::Matrix2d> hsvd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  if (!(hsvd.singularValues()[1] > 1e-12 * hsvd.singularValues()[0])) {
+  const linalg::Svd hsvd = linalg::JacobiSvd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  if (!(hsvd.singular_values[1] > 1e-12 * hsvd.singular_values[0])) {
     return finish(Fail(summary, PlanarMotionStatus::kNumericalFailure, "final linear step (A.8) is singular"));
   }
-  const Eigen::Vector2d c2 = hsvd.solve(hg);
+  const Eigen::Vector2d c2 = hsvd.V * (hsvd.singular_values.cwiseInverse().asDiagonal() * (hsvd.U.transpose() * hg));
   const Eigen::Vector2d lambda3 = -kJ * c2;
 
   solution->utimes = problem.utimes;

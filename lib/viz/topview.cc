@@ -4,11 +4,14 @@
 #include <cmath>
 #include <fstream>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "common/check.h"
+#include "linalg/linalg.h"
 #include "io/json_util.h"
 
 namespace rigrecon::viz {
@@ -46,13 +49,13 @@ Similarity2 FitSimilarity(const std::vector<Vector2d>& src, const std::vector<Ve
     cov += (dst[i] - md) * (src[i] - ms).transpose();
     var += (src[i] - ms).squaredNorm();
   }
-  Eigen::JacobiSVD<Matrix2d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const linalg::Svd svd = linalg::JacobiSvd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Matrix2d S = Matrix2d::Identity();
-  const double d = (svd.matrixU() * svd.matrixV().transpose()).determinant();
+  const double d = Matrix2d(svd.U * svd.V.transpose()).determinant();
   if ((d < 0) != reflect) S(1, 1) = -1;
   Similarity2 sim;
-  const Matrix2d R = svd.matrixU() * S * svd.matrixV().transpose();
-  sim.scale = var > 0 ? (svd.singularValues().asDiagonal() * S).trace() / var : 1.0;
+  const Matrix2d R = svd.U * S * svd.V.transpose();
+  sim.scale = var > 0 ? (svd.singular_values.asDiagonal() * S).trace() / var : 1.0;
   sim.A = sim.scale * R;
   sim.t = md - sim.A * ms;
   sim.mirrored = R.determinant() < 0;

@@ -35,6 +35,21 @@ struct ProjectiveResidual {
   }
 };
 
+// Pixel residual of the linear method's model: H (X_{0:3} - X_3 Q) with H fixed (keep_basis).
+struct BasisResidual {
+  Eigen::Vector2d x;
+  Eigen::Matrix3d H;
+  template <typename T>
+  bool operator()(const T* q, const T* X, T* r) const {
+    const T d[3] = {X[0] - X[3] * q[0], X[1] - X[3] * q[1], X[2] - X[3] * q[2]};
+    T y[3];
+    for (int k = 0; k < 3; ++k) y[k] = T(H(k, 0)) * d[0] + T(H(k, 1)) * d[1] + T(H(k, 2)) * d[2];
+    r[0] = y[0] / y[2] - T(x.x());
+    r[1] = y[1] / y[2] - T(x.y());
+    return true;
+  }
+};
+
 // Pixel residual of a calibrated camera: K R(aa) (X - C).
 struct MetricResidual {
   Eigen::Vector2d x;
@@ -89,6 +104,7 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
   }
   s.rms_before_px = ReprojectionRms(*result, views);
   const bool metric = result->frame_kind == FrameKind::kMetric;
+  const bool keep_basis = !metric && options.keep_basis;
   const std::set<std::string> refs(result->reference.begin(), result->reference.end());
   ceres::Problem problem;
   std::map<std::string, Eigen::Vector4d> xh;  // projective: unit homogeneous; metric: (X, 1)
@@ -113,6 +129,8 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
       if (r.determinant() < 0) r = -r;
       ceres::RotationMatrixToAngleAxis(r.data(), aa[j].data());  // column-major, as Eigen
       cc[j] = v.center;
+    } else if (keep_basis) {
+      cc[j] = v.center;
     } else {
       const Mat34 p = v.P / v.P.norm();
       for (int k = 0; k < 12; ++k) pp[j][k] = p(k / 4, k % 4);
@@ -124,7 +142,12 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
     for (const auto& [id, x] : in.points) {
       auto it = xh.find(id);
       if (it == xh.end()) continue;
-      if (metric) {
+      if (keep_basis) {
+        if (refs.count(id)) continue;  // reproduced exactly by H_j
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<BasisResidual, 2, 3, 4>(new BasisResidual{x, result->views[j].H}), nullptr,
+            cc[j].data(), it->second.data());
+      } else if (metric) {
         if (it->second[3] == 0) continue;
         problem.AddResidualBlock(
             new ceres::AutoDiffCostFunction<MetricResidual, 2, 3, 3, 4>(new MetricResidual{x, kk[j]}), nullptr,
@@ -149,7 +172,7 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
       if (refs.count(id) && !options.refine_reference_points) problem.SetParameterBlockConstant(x.data());
     }
   }
-  if (!metric)
+  if (!metric && !keep_basis)
     for (int j = 0; j < m; ++j)
       if (problem.HasParameterBlock(pp[j].data())) problem.SetManifold(pp[j].data(), new ceres::SphereManifold<12>());
   ceres::Solver::Options so;
@@ -185,6 +208,9 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
       ceres::AngleAxisToRotationMatrix(aa[j].data(), r.data());
       v.center = cc[j];
       v.P << kk[j] * r, -kk[j] * r * cc[j];
+    } else if (keep_basis) {
+      v.center = cc[j];
+      v.P << v.H, -v.H * cc[j];
     } else {
       Mat34 p;
       for (int k = 0; k < 12; ++k) p(k / 4, k % 4) = pp[j][k];

@@ -21,6 +21,11 @@ struct RefineOptions {
   int max_iterations = 100;
   double function_tolerance = 1e-12;
   bool refine_reference_points = false;  // projective: let the 4 reference points move too (full ML)
+  // Projective: keep the basis, i.e. P_j = H_j [I | -Q_j] with H_j of the linear result fixed, refining only the
+  // centres Q_j and the points (the model of the linear method; the reference points are reproduced exactly).
+  // With a perfect basis (noise-free reference points) this is the maximum-likelihood estimate: 3m + 3n - 4
+  // free parameters, expected RMS MlExpectedRmsExactBasis (scene.h). Ignored in metric mode.
+  bool keep_basis = false;
   void Check() const;                    // throws InputError
 };
 

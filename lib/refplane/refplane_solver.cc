@@ -247,7 +247,7 @@ class Core {
     e.rms_unit_rays = e.rms;
     e.ns_unit = e.ns;
     // No re-weighting from an estimate that is not determined (null space > 4): its depths are meaningless.
-    if (!reweight || opt_.weighting != Weighting::kReprojection || NullDimension(e.ns, opt_.rank_tolerance) > 4) {
+    if (!reweight || opt_.weighting == Weighting::kUnitRays || NullDimension(e.ns, opt_.rank_tolerance) > 4) {
       e.ok = true;
       return e;
     }
@@ -279,7 +279,24 @@ class Core {
           const double w = (y3 < 0 ? -1.0 : 1.0) / std::max(depth[k++], floor);
           Eigen::Matrix<double, 2, 3> jac;
           jac << 1, 0, -o.px.x(), 0, 1, -o.px.y();
-          rp.blocks.push_back({compact[o.point], j, w * jac * pb_.views[j].H});
+          if (opt_.weighting == Weighting::kWhitened) {
+            // r = [p']_x d, dr = -[d]_x H^-1 (dx, 0): C = [d]_x H^-1 diag(1,1,0) H^-T [d]_x^T (rank 2). Rows:
+            // the two non-null eigen-directions of C scaled by 1/sqrt(eigenvalue), times [p']_x.
+            const Eigen::Vector3d d = cur.X[o.point].head<3>() - cur.X[o.point][3] * cur.Q[j];
+            Eigen::Matrix3d dx;
+            dx << 0, -d.z(), d.y(), d.z(), 0, -d.x(), -d.y(), d.x(), 0;
+            const Eigen::Vector3d p = pb_.views[j].Hinv * o.px.homogeneous();
+            Eigen::Matrix3d px;
+            px << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+            const Eigen::Matrix<double, 3, 2> g = dx * pb_.views[j].Hinv.leftCols<2>();
+            Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(g * g.transpose());
+            Eigen::Matrix<double, 2, 3> rows;
+            for (int r = 0; r < 2; ++r)
+              rows.row(r) = eig.eigenvectors().col(r + 1).transpose() / std::sqrt(std::max(eig.eigenvalues()[r + 1], 1e-300));
+            rp.blocks.push_back({compact[o.point], j, (y3 < 0 ? -1.0 : 1.0) * rows * px});
+          } else {
+            rp.blocks.push_back({compact[o.point], j, w * jac * pb_.views[j].H});
+          }
           if (opt_.reweight_depth_constraint) {
             const Eigen::Vector3d h3 = w * pb_.views[j].H.row(2).transpose();
             rp.constraint.segment<3>(3 * compact[o.point]) += h3;

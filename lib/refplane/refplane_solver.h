@@ -24,7 +24,12 @@
 // Weighting::kReprojection we re-solve with the rows (1/y3) [1 0 -u; 0 1 -v] H_j, y = H_j (P_i - Q_j) from the
 // previous iterate: their residual is exactly the pixel reprojection error when y3 equals the current
 // projective depth, so the iteration minimises a sequence of linearised reprojection errors (the same idea
-// as iterative linear triangulation). The first solve always uses unit rays.
+// as iterative linear triangulation). The first solve always uses unit rays. With a perfect basis its fixed
+// point is the maximum-likelihood estimate of the method's own model P_j = H_j [I | -Q_j] (bundle adjustment
+// that keeps H_j, RefineOptions::keep_basis, does not move it; expected RMS MlExpectedRmsExactBasis, scene.h).
+// Sturm-Triggs and the free-camera bundle adjustment reach a lower RMS on the non-reference points only by
+// letting the cameras miss the (exact) reference points; against the noise-free image points they are less
+// accurate (bench/RESULTS.md, ## refplane). One re-solve reaches the fixed point at sigma <= 1 px.
 //
 // Points on the reference plane (Sec 3.1, B.5) have W = 0 and add null vectors; they are ranked by parallax,
 // excluded and reconstructed separately (Eq 17, or triangulated with the recovered centres). Departure from
@@ -85,6 +90,10 @@ const char* SolverPathName(SolverPath path);
 enum class Weighting {
   kUnitRays,      // the paper: unit p' (optionally with B and s_ij)
   kReprojection,  // unit rays, then iteratively re-weighted rows whose residual is the pixel error (see above)
+  // Measured alternative (bench/RESULTS.md): unit rays, then re-solves with the cross-product rows [p']_x
+  // whitened by their first-order covariance [d]_x H^-1 diag(1,1,0) H^-T [d]_x^T (d = P_i - Q_j of the previous
+  // iterate, isotropic pixel noise mapped through H_j^-1): the Sampson approximation of the pixel error.
+  kWhitened,
 };
 
 enum class NearPlaneMode {

@@ -182,7 +182,7 @@ TEST(RefPlane, NoisyDenseAndSparseAgree) {
     so.band_width = 6;
     so.noise_px = 0.5;
     const Scene scene = RandomScene(so);
-    for (Weighting w : {Weighting::kUnitRays, Weighting::kReprojection}) {
+    for (Weighting w : {Weighting::kUnitRays, Weighting::kReprojection, Weighting::kWhitened}) {
       RefPlaneOptions od;
       od.path = SolverPath::kDense;
       od.weighting = w;
@@ -208,6 +208,18 @@ TEST(RefPlane, NoisyDenseAndSparseAgree) {
       EXPECT_EQ(rd.reweight_iterations, rs.reweight_iterations);
     }
   }
+}
+
+TEST(RefPlane, NoiseFreeWhitenedWeightingIsExact) {
+  RandomSceneOptions so;
+  so.seed = 42;
+  so.visibility = Visibility::kMissing;
+  const Scene scene = RandomScene(so);
+  RefPlaneOptions o;
+  o.weighting = Weighting::kWhitened;
+  const RefPlaneResult r = SolveRefPlane(scene.views, scene.reference, o);
+  ASSERT_TRUE(r.ok()) << r.message;
+  ExpectExact(scene, r);
 }
 
 TEST(RefPlane, NoiseGivesBoundedError) {

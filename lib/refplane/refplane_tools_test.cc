@@ -180,6 +180,45 @@ TEST(RefPlaneRefine, BundleAdjustmentLowersTheRmsProjectiveAndMetric) {
   }
 }
 
+// With a perfect basis the re-weighted linear solution is the ML estimate of its own model P_j = H_j [I | -Q_j]:
+// bundle adjustment that keeps the basis (refines only centres and points) cannot lower its RMS by more than
+// the fixed-point iteration's residual change, and both sit near the expected ML residual of that model
+// (3m + 3n - 4 parameters): the claim of bench/RESULTS.md (## refplane), here on fixed seeds.
+TEST(RefPlaneRefine, LinearSolutionIsAtTheExactBasisOptimum) {
+  for (PaperSequence seq : {PaperSequence::kCircle, PaperSequence::kTranslation}) {
+    double sum_rms = 0;
+    const int trials = 4;
+    for (int t = 0; t < trials; ++t) {
+      PaperSceneOptions po;
+      po.sequence = seq;
+      po.noise_px = 1.0;
+      po.perfect_basis = true;
+      po.seed = 700 + t;
+      const Scene s = PaperCubeScene(po);
+      RefPlaneOptions o;
+      o.min_singular_value_ratio = 0;
+      RefPlaneResult r = SolveRefPlane(s.views, s.reference, o);
+      ASSERT_TRUE(r.ok()) << r.message;
+      RefineOptions ro;
+      ro.keep_basis = true;
+      const RefPlaneResult linear = r;
+      const RefineSummary sum = RefineRefPlane(s.views, &r, ro);
+      EXPECT_LE(sum.rms_after_px, sum.rms_before_px * (1 + 1e-9));
+      EXPECT_GE(sum.rms_after_px, sum.rms_before_px * (1 - 5e-3)) << "linear solution not at the optimum";
+      for (size_t j = 0; j < r.views.size(); ++j) {
+        EXPECT_LE((r.views[j].P.leftCols<3>() - linear.views[j].H).norm(), 1e-12 * linear.views[j].H.norm());
+      }
+      // The unconstrained BA (free P_j, reference points fixed) fits lower: it moves the exact reference rows.
+      RefPlaneResult free_ba = linear;
+      const RefineSummary fs = RefineRefPlane(s.views, &free_ba);
+      EXPECT_LT(fs.rms_after_px, sum.rms_after_px);
+      sum_rms += sum.rms_after_px;
+    }
+    const double expected = MlExpectedRmsExactBasis(1.0, 8, 26);
+    EXPECT_NEAR(sum_rms / trials, expected, 0.05 * expected);
+  }
+}
+
 TEST(RefPlaneSturmTriggs, NoiseFreeConvergesToZeroResidual) {
   for (PaperSequence seq : {PaperSequence::kCircle, PaperSequence::kTranslation}) {
     PaperSceneOptions po;

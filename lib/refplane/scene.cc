@@ -188,4 +188,8 @@ double MlExpectedRms(double sigma, int m, int n) {
   return std::sqrt(2.0) * sigma * std::sqrt(std::max(0.0, 1.0 - (11.0 * m + 3.0 * n - 15.0) / (2.0 * m * n)));
 }
 
+double MlExpectedRmsExactBasis(double sigma, int m, int n) {
+  return std::sqrt(2.0) * sigma * std::sqrt(std::max(0.0, 1.0 - (3.0 * m + 3.0 * n - 4.0) / (2.0 * m * n)));
+}
+
 }  // namespace rigrecon::refplane

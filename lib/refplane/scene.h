@@ -76,5 +76,10 @@ Scene SceneFromGeometry(const std::map<std::string, Eigen::Vector3d>& points, co
 // Expected RMS at the maximum-likelihood optimum for the cube scene (MATH C.3):
 // sqrt(2) sigma sqrt(1 - (11 m + 3 n - 15) / (2 m n)).
 double MlExpectedRms(double sigma, int num_views, int num_points);
+// The same for the linear method's own model with an exact (noise-free) basis, RMS over the n non-reference
+// points: P_j = H_j [I | -Q_j] with H_j fixed by the reference points, so the free parameters are 3m (centres) +
+// 3n (points) - 4 (gauge: P, Q -> mu P + t, Q -> mu Q + t) against 2mn observations:
+// sqrt(2) sigma sqrt(1 - (3m + 3n - 4) / (2mn)). First order in sigma (the linearised ML residual).
+double MlExpectedRmsExactBasis(double sigma, int num_views, int num_points);
 
 }  // namespace rigrecon::refplane

@@ -172,6 +172,14 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
       if (refs.count(id) && !options.refine_reference_points) problem.SetParameterBlockConstant(x.data());
     }
   }
+  if (keep_basis && m >= 2 && problem.HasParameterBlock(cc[0].data()) && problem.HasParameterBlock(cc[1].data())) {
+    // Gauge of the kept-basis model (P, Q -> mu P + t, mu Q + t): Q_0 fixed (t) and the largest coordinate of
+    // Q_1 - Q_0 fixed (mu), so the normal equations are not singular.
+    problem.SetParameterBlockConstant(cc[0].data());
+    int k = 0;
+    (cc[1] - cc[0]).cwiseAbs().maxCoeff(&k);
+    problem.SetManifold(cc[1].data(), new ceres::SubsetManifold(3, {k}));
+  }
   if (!metric && !keep_basis)
     for (int j = 0; j < m; ++j)
       if (problem.HasParameterBlock(pp[j].data())) problem.SetManifold(pp[j].data(), new ceres::SphereManifold<12>());

@@ -1,7 +1,7 @@
 # rigrecon::refplane: the Rother-Carlsson solver, its diagnostics, scene generator, alignment, result I/O,
 # bundle adjustment and the Sturm-Triggs baseline. SuiteSparse stays private (no public header includes it).
 rigrecon_add_library(refplane
-  SOURCES refplane_solver.cc null_space.cc geometry.cc scene.cc alignment.cc result_io.cc refinement.cc
+  SOURCES refplane_solver.cc null_space.cc geometry.cc scene.cc alignment.cc result_io.cc refinement.cc calibration.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen
   PRIVATE_DEPS SuiteSparse::CHOLMOD Ceres::ceres)
 # rigrecon::refplane_cli: the rigrecon-solve / rigrecon-eval subcommands (picked up by tools/solve, tools/eval).
@@ -10,4 +10,5 @@ rigrecon_add_library(refplane_cli
   DEPS rigrecon::refplane CLI11::CLI11)
 rigrecon_add_test(refplane_test SOURCES refplane_test.cc DEPS rigrecon::refplane)
 rigrecon_add_test(refplane_diagnostics_test SOURCES refplane_diagnostics_test.cc DEPS rigrecon::refplane)
+rigrecon_add_test(refplane_calibration_test SOURCES refplane_calibration_test.cc DEPS rigrecon::refplane)
 rigrecon_add_test(refplane_tools_test SOURCES refplane_tools_test.cc DEPS rigrecon::refplane_cli rigrecon::refplane)

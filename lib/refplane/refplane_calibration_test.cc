@@ -135,9 +135,12 @@ TEST(VanishingCalibration, ConstantIntrinsicsBeatThePerViewOnesWithNoise) {
                average = std::sqrt(average_sq / n_sets);
   std::printf("focal RMS error px: per view %.2f (%d of %d views without a real f), average %.2f, joint LS %.2f\n",
               per_view, per_view_failures, per_view_failures + n_views, average, joint);
-  // 8 views: an unbiased combination would be ~sqrt(8) = 2.8x better; require 2x.
-  EXPECT_LE(joint, 0.5 * per_view);
-  EXPECT_LE(average, 0.5 * per_view);
+  // Measured (these seeds): per view 56.9 px (1 of 64 views without a real f), average 26.3, joint LS 4.7.
+  // 8 views: an unbiased average of independent estimates would be ~sqrt(8) = 2.8x better than one view; the
+  // per-view f is heavy-tailed (ill-conditioned views), which the joint LS absorbs and the average does not.
+  EXPECT_LE(joint, 0.25 * per_view);
+  EXPECT_LE(average, 0.6 * per_view);
+  EXPECT_LE(joint, average);
 }
 
 // A camera inside the point cloud (the points around it projected whether in front or behind, as a wrong

@@ -160,7 +160,7 @@ std::vector<Method> Methods() {
                  return Of(s, r, sum.rms_all_px);
                },
                true});
-  m.push_back({"BA keeping the basis, P_j = H_j [I | -Q_j] (ML of the exact-basis model)", [](const rr::Scene& s, bool) {
+  m.push_back({"BA keeping the basis, P_j = H_j [I, -Q_j] (ML of the exact-basis model)", [](const rr::Scene& s, bool) {
                  rr::RefPlaneResult r = rr::SolveRefPlane(s.views, s.reference, Base());
                  if (!r.ok()) return Figures{};
                  rr::RefineOptions ro;

@@ -52,6 +52,8 @@ Eigen::MatrixXd SolveFullPivLu(const Eigen::MatrixXd& A, const Eigen::MatrixXd& 
   return lu.solve(B);
 }
 
+Eigen::MatrixXd SolveLdlt(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) { return A.ldlt().solve(B); }
+
 Eigen::MatrixXd HouseholderQ(const Eigen::MatrixXd& A, bool thin) {
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
   return qr.householderQ() * Eigen::MatrixXd::Identity(A.rows(), thin ? std::min(A.rows(), A.cols()) : A.rows());

@@ -42,6 +42,8 @@ Eigen::MatrixXd SolveLeastSquares(const Eigen::MatrixXd& A, const Eigen::MatrixX
 Eigen::MatrixXd SolveMinNorm(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B);
 // A X = B for square A by full-pivoting LU; *invertible (if given) tells whether A was.
 Eigen::MatrixXd SolveFullPivLu(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, bool* invertible = nullptr);
+// A X = B for symmetric positive (semi-)definite A by LDL^T with pivoting.
+Eigen::MatrixXd SolveLdlt(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B);
 // Q of the Householder QR of A: thin (m x min(m, n)) or full (m x m).
 Eigen::MatrixXd HouseholderQ(const Eigen::MatrixXd& A, bool thin = true);
 

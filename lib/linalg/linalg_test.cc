@@ -61,6 +61,8 @@ TEST(Linalg, Solvers) {
   EXPECT_TRUE(inv);
   SolveFullPivLu(Eigen::MatrixXd::Zero(3, 3), Eigen::MatrixXd::Identity(3, 3), &inv);
   EXPECT_FALSE(inv);
+  const Eigen::MatrixXd P = Q * Q.transpose() + Eigen::MatrixXd::Identity(4, 4);
+  EXPECT_LT((P * SolveLdlt(P, Eigen::MatrixXd::Identity(4, 4)) - Eigen::MatrixXd::Identity(4, 4)).norm(), 1e-10);
   const Eigen::MatrixXd T = Random(6, 3, 8);
   const Eigen::MatrixXd H = HouseholderQ(T);
   const Eigen::MatrixXd Hf = HouseholderQ(T, false);

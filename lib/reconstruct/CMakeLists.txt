@@ -1,7 +1,7 @@
 rigrecon_add_library(reconstruct
   SOURCES continuity.cc keyframes.cc reconstructor.cc service.cc solve_worker.cc
-  DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes Eigen3::Eigen
-       nlohmann_json::nlohmann_json Threads::Threads)
+  DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes rigrecon::linalg
+       Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 
 # The real solvers, when their libraries are in the tree (they are added after this folder, so test the sources).
 rigrecon_add_library(reconstruct_solvers SOURCES real_solvers.cc DEPS rigrecon::reconstruct)

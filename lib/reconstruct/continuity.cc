@@ -2,7 +2,10 @@
 
 #include <cmath>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+#include <Eigen/LU>  // 3x3 inverse() only
+
+#include "linalg/linalg.h"
 
 namespace rigrecon::reconstruct {
 namespace {
@@ -71,7 +74,7 @@ RigAlignment AlignToRig(const PlanarEstimate& w, const RigModel& rig) {
       A.block(4 * i, 1, 4, 1) = Eigen::Map<const Eigen::Vector4d>(a2.data());
       y.segment<4>(4 * i) = Eigen::Map<const Eigen::Vector4d>(pw.data());
     }
-    const Eigen::Vector2d pq = A.colPivHouseholderQr().solve(y);
+    const Eigen::Vector2d pq = linalg::SolveLeastSquares(A, y);
     const double res = (A * pq - y).norm();
     if (std::isfinite(res) && res < best) {
       best = res;
@@ -135,7 +138,7 @@ RigAlignment AlignToRig(const PlanarEstimate& w, const RigModel& rig) {
     A.row(static_cast<Eigen::Index>(i)) = rows[i];
     y(static_cast<Eigen::Index>(i)) = rhs[i];
   }
-  const Eigen::VectorXd x = A.colPivHouseholderQr().solve(y);
+  const Eigen::VectorXd x = linalg::SolveLeastSquares(A, y);
   al.d_P = x.head<2>();
   for (int k = 0; k < K; ++k) al.gamma[w.cameras[static_cast<std::size_t>(k)].id] = x(2 + k);
 
@@ -273,7 +276,7 @@ std::optional<FramePose> PoseFromCameras(const RigModel& rig, const std::vector<
     A.block<2, 2>(2 * i, 2) = C.leftCols<2>();
     y.segment<2>(2 * i) = obs[i].x - C.col(3) - C.col(2) * s.z();
   }
-  const Eigen::Vector4d z = A.colPivHouseholderQr().solve(y);
+  const Eigen::Vector4d z = linalg::SolveLeastSquares(A, y);
   if (!z.allFinite() || std::hypot(z(0), z(1)) < 1e-12) return std::nullopt;
   double angle = std::atan2(z(1), z(0));
   Eigen::Vector2d t = z.tail<2>();
@@ -292,7 +295,7 @@ std::optional<FramePose> PoseFromCameras(const RigModel& rig, const std::vector<
       Jm.block<2, 2>(2 * i, 1) = C.leftCols<2>();
     }
     if (iter == 4) break;
-    const Eigen::Vector3d step = Jm.colPivHouseholderQr().solve(-r);
+    const Eigen::Vector3d step = linalg::SolveLeastSquares(Jm, -r);
     if (!step.allFinite()) return std::nullopt;
     angle += step(0);
     t += step.tail<2>();

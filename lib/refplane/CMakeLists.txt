@@ -3,7 +3,7 @@
 rigrecon_add_library(refplane
   SOURCES refplane_solver.cc null_space.cc geometry.cc scene.cc alignment.cc result_io.cc refinement.cc calibration.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen
-  PRIVATE_DEPS SuiteSparse::CHOLMOD Ceres::ceres)
+  PRIVATE_DEPS rigrecon::linalg SuiteSparse::CHOLMOD Ceres::ceres)
 # rigrecon::refplane_cli: the rigrecon-solve / rigrecon-eval subcommands (picked up by tools/solve, tools/eval).
 rigrecon_add_library(refplane_cli
   SOURCES refplane_cli.cc

@@ -4,9 +4,10 @@
 #include <cmath>
 #include <random>
 
-#include <Eigen/Dense>
-#include <Eigen/SVD>
+#include <Eigen/Core>
 #include <cholmod.h>
+
+#include "linalg/linalg.h"
 
 namespace rigrecon::refplane::internal {
 
@@ -59,8 +60,7 @@ Eigen::MatrixXd DenseS(const NullSpaceProblem& problem) {
 
 // Orthonormalises the columns of x (thin Householder QR).
 void Orthonormalize(Eigen::MatrixXd* x) {
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(*x);
-  *x = qr.householderQ() * Eigen::MatrixXd::Identity(x->rows(), x->cols());
+  *x = linalg::HouseholderQ(*x);
 }
 
 }  // namespace
@@ -79,20 +79,23 @@ NullSpaceSolution DenseNullSpace(const NullSpaceProblem& problem, int num_singul
     Eigen::MatrixXd sts = s.transpose() * s;
     const double delta = kConstraintShift * sts.diagonal().maxCoeff();
     sts.diagonal().array() += delta;
-    Eigen::MatrixXd z = sts.ldlt().solve(problem.constraint);
+    Eigen::MatrixXd z = linalg::SolveLdlt(sts, problem.constraint);
     ProjectOutTranslations(nb, &z);
     out.z = z.col(0).normalized();
     out.ok = out.z.allFinite();
     if (!out.ok) out.message = "constrained solve failed";
     return out;
   }
-  Eigen::BDCSVD<Eigen::MatrixXd> svd(s, Eigen::ComputeFullV);
-  // Singular values of S padded with zeros up to the number of columns, ascending, and the matching V columns.
-  Eigen::VectorXd sv = Eigen::VectorXd::Zero(n_unknowns);
-  sv.head(svd.singularValues().size()) = svd.singularValues();
-  const Eigen::MatrixXd& v = svd.matrixV();
-  std::vector<int> order(n_unknowns);
-  for (int k = 0; k < n_unknowns; ++k) order[k] = n_unknowns - 1 - k;  // BDCSVD sorts descending
+  // Right singular vectors of S (n_unknowns of them, singular values padded with zeros when S has fewer rows),
+  // by Jacobi SVD. Not Eigen 3.4's BDCSVD: it read out of bounds (BDCSVD::perturbCol0, found by ASan) on a
+  // nearly exactly rank-deficient S. Not the eigen-decomposition of S^T S either: it resolves singular values
+  // only down to ~1e-8 sigma_1, so sigma_5 / sigma_4 (MATH B.6) of a noise-free near-critical band came out ~1.
+  Eigen::VectorXd sv = Eigen::VectorXd::Zero(n_unknowns);  // descending
+  linalg::Svd svd = linalg::JacobiSvd(s, Eigen::ComputeFullV);
+  sv.head(svd.singular_values.size()) = svd.singular_values;
+  const Eigen::MatrixXd v = std::move(svd.V);
+  std::vector<int> order(n_unknowns);                      // order[k]: column of the k-th smallest
+  for (int k = 0; k < n_unknowns; ++k) order[k] = n_unknowns - 1 - k;  // SVD sorts descending
   out.largest_singular_value = sv[0];
   const int ns = std::min(std::max(num_singular_values, 5), n_unknowns);
   for (int k = 0; k < ns; ++k) out.smallest_singular_values.push_back(sv[order[k]]);
@@ -100,8 +103,7 @@ NullSpaceSolution DenseNullSpace(const NullSpaceProblem& problem, int num_singul
   Eigen::MatrixXd v4(n_unknowns, 4);
   for (int k = 0; k < 4; ++k) v4.col(k) = v.col(order[k]);
   ProjectOutTranslations(nb, &v4);
-  Eigen::JacobiSVD<Eigen::MatrixXd> dom(v4, Eigen::ComputeThinU);
-  out.z = dom.matrixU().col(0);
+  out.z = linalg::JacobiSvd(v4, Eigen::ComputeThinU).U.col(0);
   // Trivial singular values: exactly zero in exact arithmetic; report the computed ones.
   out.ok = std::isfinite(out.z.norm()) && out.z.norm() > 0.5;
   if (!out.ok) out.message = "dense SVD failed";
@@ -284,9 +286,9 @@ NullSpaceSolution SparseNullSpaceSolver::Solve(const NullSpaceProblem& problem, 
     // Rayleigh-Ritz with |S x|^2 (computed from S, not from the factor: accurate to eps |S|^2).
     Eigen::MatrixXd sx(nrows, kBlock);
     for (int k = 0; k < kBlock; ++k) sx.col(k) = MultiplyS(problem, x.col(k));
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(sx.transpose() * sx);
-    x = x * eig.eigenvectors();  // ascending
-    ritz = eig.eigenvalues().cwiseMax(0.0);
+    const linalg::SymmetricEigen eig = linalg::SymmetricEig(sx.transpose() * sx);
+    x = x * eig.vectors;  // ascending
+    ritz = eig.values.cwiseMax(0.0);
     Eigen::VectorXd x1 = x.col(0);
     if (x1.dot(x1_old) < 0) x1 = -x1;
     const double dvec = (x1 - x1_old).norm();

@@ -4,7 +4,7 @@ rigrecon_add_library(reconstruct
        Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 
 # The real solvers, when their libraries are in the tree (they are added after this folder, so test the sources).
-rigrecon_add_library(reconstruct_solvers SOURCES real_solvers.cc DEPS rigrecon::reconstruct)
+rigrecon_add_library(reconstruct_solvers SOURCES real_solvers.cc DEPS rigrecon::reconstruct rigrecon::linalg)
 foreach(solver planar refplane)
   string(TOUPPER ${solver} upper)
   if(EXISTS "${PROJECT_SOURCE_DIR}/lib/${solver}/CMakeLists.txt")

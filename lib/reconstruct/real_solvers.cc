@@ -6,6 +6,7 @@
 #include <cmath>
 #include <set>
 
+#include "linalg/linalg.h"
 #include "reconstruct/service.h"
 
 #if RIGRECON_HAVE_PLANAR
@@ -173,8 +174,28 @@ class AngstPollefeysSolver : public PlanarSolver {
       cs.points.resize(3, static_cast<Eigen::Index>(c.point_ids.size()));
       for (std::size_t n = 0; n < c.point_ids.size(); ++n) {
         auto p = rc->points.find(c.point_ids[n]);
-        if (p == rc->points.end()) return false;
-        cs.points.col(static_cast<Eigen::Index>(n)) = p->second;
+        if (p != rc->points.end()) {
+          cs.points.col(static_cast<Eigen::Index>(n)) = p->second;
+          continue;
+        }
+        // A point the rig estimate does not have yet (e.g. a tag that just came into view): triangulated from
+        // the window with the rig's camera and the frames' poses, x_f = C (R(alpha_f) s + (t_f, 0)) + b is
+        // linear in s (2F equations, 3 unknowns).
+        const Eigen::Index Fi = static_cast<Eigen::Index>(F);
+        Eigen::MatrixXd A(2 * Fi, 3);
+        Eigen::VectorXd y(2 * Fi);
+        const Eigen::Matrix<double, 2, 3> C = rc->P.leftCols<3>();
+        for (Eigen::Index f = 0; f < Fi; ++f) {
+          const double ca = std::cos(out->angle(f)), sa = std::sin(out->angle(f));
+          Eigen::Matrix3d R;
+          R << ca, -sa, 0, sa, ca, 0, 0, 0, 1;
+          A.middleRows<2>(2 * f) = C * R;
+          const Eigen::Vector2d x(c.W(f, static_cast<Eigen::Index>(2 * n)), c.W(f, static_cast<Eigen::Index>(2 * n + 1)));
+          y.segment<2>(2 * f) = x - C.leftCols<2>() * out->t.col(f) - rc->P.col(3);
+        }
+        const Eigen::Vector3d sn = linalg::SolveLeastSquares(A, y);
+        if (!sn.allFinite()) return false;
+        cs.points.col(static_cast<Eigen::Index>(n)) = sn;
       }
       out->cameras.push_back(std::move(cs));
     }

@@ -20,6 +20,7 @@ void PlanarRefineOptions::Check() const {
   if (!(function_tolerance > 0) || !(parameter_tolerance > 0))
     throw InputError("PlanarRefineOptions: tolerances must be > 0");
   if (num_threads < 1) throw InputError("PlanarRefineOptions: num_threads must be >= 1");
+  if (!(max_time_ms >= 0.0)) throw InputError("PlanarRefineOptions: max_time_ms must be >= 0");
 }
 
 bool RefinePlanarMotion(const PlanarMotionProblem& problem, const PlanarRefineOptions& options,
@@ -111,6 +112,7 @@ bool RefinePlanarMotion(const PlanarMotionProblem& problem, const PlanarRefineOp
   so.parameter_tolerance = options.parameter_tolerance;
   so.gradient_tolerance = 1e-14;
   so.num_threads = options.num_threads;
+  if (options.max_time_ms > 0.0) so.max_solver_time_in_seconds = options.max_time_ms * 1e-3;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary cs;

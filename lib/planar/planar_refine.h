@@ -23,6 +23,8 @@ struct PlanarRefineOptions {
   double function_tolerance = 1e-12;   // relative cost change that stops the solver
   double parameter_tolerance = 1e-12;
   int num_threads = 1;                 // >= 1
+  double max_time_ms = 0.0;            // wall-clock budget (checked between iterations); 0 = none. A run that
+                                       // hits it returns its best iterate (real-time callers; not reproducible)
   void Check() const;                  // throws InputError
 };
 

@@ -3,6 +3,7 @@
 // Built with RIGRECON_HAVE_PLANAR / RIGRECON_HAVE_REFPLANE when those libraries are in the tree; without them
 // the service reports status SOLVER_UNAVAILABLE for every window instead of inventing results.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <set>
 
@@ -75,11 +76,22 @@ class AngstPollefeysSolver : public PlanarSolver {
     // ill-conditioned (a structurally degenerate window -- straight-line motion, rank deficiency -- keeps its
     // status: the rig estimate would only hide that the window itself determines nothing).
     const bool warm_allowed = sum.IsOk() || sum.status == planar::PlanarMotionStatus::kTrigIllConditioned;
+    const auto refine_t0 = std::chrono::steady_clock::now();
+    // Refinement options with what is left of the window's budget (live), at least 1 ms.
+    auto budgeted = [&] {
+      planar::PlanarRefineOptions o = refine_options_;
+      if (solve_options.refine_budget_ms > 0) {
+        const double used =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - refine_t0).count();
+        o.max_time_ms = std::max(1.0, solve_options.refine_budget_ms - used);
+      }
+      return o;
+    };
     if (solve_options.refine && solve_options.initial && warm_allowed) {
       planar::PlanarMotionSolution warm;
       planar::PlanarRefineSummary ws;
       if (WarmStart(problem, *solve_options.initial, &warm) &&
-          planar::RefinePlanarMotion(problem, refine_options_, &warm, &ws) && ws.success) {
+          planar::RefinePlanarMotion(problem, budgeted(), &warm, &ws) && ws.success) {
         e.solve_time_ms += ws.time_ms;
         const double closed_rms = sum.IsOk() ? sum.rms_px : std::numeric_limits<double>::infinity();
         if (ws.final_rms_px <= options_.max_rms_to_noise * floor_px && ws.final_rms_px <= closed_rms) {
@@ -105,7 +117,7 @@ class AngstPollefeysSolver : public PlanarSolver {
     if (solve_options.refine) {
       planar::PlanarRefineSummary rs;
       planar::PlanarMotionSolution refined = sol;
-      if (planar::RefinePlanarMotion(problem, refine_options_, &refined, &rs) && rs.success &&
+      if (planar::RefinePlanarMotion(problem, budgeted(), &refined, &rs) && rs.success &&
           rs.final_rms_px <= rs.initial_rms_px) {
         sol = std::move(refined);
         e.rms_px = rs.final_rms_px;

@@ -59,6 +59,7 @@ void ReconstructorOptions::Check() const {
   if (!(reanchor_rms_ratio >= 0 && reanchor_rms_ratio < 1)) throw InputError("reconstruct: reanchor_rms_ratio must be in [0, 1)");
   if (backwards_tolerance_us < 0) throw InputError("reconstruct: backwards_tolerance_us must be >= 0");
   if (max_trajectory_frames < 0) throw InputError("reconstruct: max_trajectory_frames must be >= 0");
+  if (!(live_refine_budget_ms >= 0)) throw InputError("reconstruct: live_refine_budget_ms must be >= 0");
 }
 
 namespace {
@@ -303,6 +304,7 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
   }
   for (int i : sel.indices) job->key_utimes.push_back(history_[static_cast<std::size_t>(i)].utime);
   job->options.refine = rig_cfg_.reconstruct.refine;
+  if (async_) job->options.refine_budget_ms = options_.live_refine_budget_ms;
   // Warm start (PlanarSolveOptions::initial): the rig estimate and a pose per keyframe from its cameras. The solver only uses it where the closed form is not degenerate.
   if (options_.warm_start && job->options.refine && !rig_.empty()) {
     PlanarEstimate init;

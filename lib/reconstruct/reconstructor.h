@@ -64,6 +64,8 @@ struct ReconstructorOptions {
   int64_t max_trajectory_frames = 0;     // 0 = keep the whole trajectory (about 50 B per synchronised frame)
   bool warm_start = true;                // refine each window from the rig estimate once there is one
                                          // (PlanarSolveOptions::initial); the closed form still runs
+  double live_refine_budget_ms = 25.0;   // async only: wall-clock budget of a window's refinement (the
+                                         // closed form, ~5 ms, is not cut); keeps live latency bounded
   bool async_solve = false;              // live: solve on two worker threads (planar, reference plane) so that
                                          // ingest never waits for a solve; results are published from Tick()
                                          // (or PollCompletions()). false: every solve inline (replay, tests).

@@ -57,6 +57,9 @@ struct PlanarSolveOptions {
   // iterations even where the closed form is ill-conditioned (smooth motion, MATH C.1). Used only when the
   // closed form is not structurally degenerate, and accepted only at the noise floor.
   std::optional<PlanarEstimate> initial;
+  // Wall-clock budget of the refinement(s) of one window, ms (0 = none). Live only: a deadline makes results
+  // depend on the machine's speed, so replay never sets it.
+  double refine_budget_ms = 0.0;
 };
 
 class PlanarSolver {

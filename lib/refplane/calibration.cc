@@ -29,23 +29,38 @@ void VanishingCalibrationOptions::Check() const {
 
 namespace {
 
-// The 4 proper sign choices (det +1) applied to the columns of R: R diag(s).
-constexpr double kSigns[4][3] = {{1, 1, 1}, {-1, -1, 1}, {-1, 1, -1}, {1, -1, -1}};
-
-Eigen::Matrix3d WithSigns(const Eigen::Matrix3d& r, int choice) {
-  Eigen::Matrix3d c = r;
-  for (int k = 0; k < 3; ++k) c.col(k) *= kSigns[choice][k];
-  return c;
+// The 24 proper signed permutations Q (det +1) applied on the right of R's base: R = base Q. The first 4 are
+// the sign choices diag(s) {(+,+,+), (-,-,+), (-,+,-), (+,-,-)} (axis labels known); the other 20 also permute
+// the axes (labels unknown).
+const std::vector<Eigen::Matrix3d>& Choices() {
+  static const std::vector<Eigen::Matrix3d> kChoices = [] {
+    std::vector<Eigen::Matrix3d> out;
+    const double signs[4][3] = {{1, 1, 1}, {-1, -1, 1}, {-1, 1, -1}, {1, -1, -1}};
+    for (const auto& s : signs) out.push_back(Eigen::Vector3d(s[0], s[1], s[2]).asDiagonal());
+    int perm[3] = {0, 1, 2};
+    do {
+      if (perm[0] == 0 && perm[1] == 1) continue;  // the identity permutation: already in
+      for (int code = 0; code < 8; ++code) {
+        Eigen::Matrix3d q = Eigen::Matrix3d::Zero();
+        for (int k = 0; k < 3; ++k) q(perm[k], k) = (code >> k) & 1 ? -1.0 : 1.0;
+        if (q.determinant() > 0) out.push_back(q);
+      }
+    } while (std::next_permutation(perm, perm + 3));
+    return out;
+  }();
+  return kChoices;
 }
 
-// Index of the choice of `r` (a proper choice of base) closest to base diag(s): the signs of diag(base^T r).
-int ChoiceOf(const Eigen::Matrix3d& base, const Eigen::Matrix3d& r) {
-  const Eigen::Matrix3d d = base.transpose() * r;
+int NumChoices(bool axis_labels_known) { return axis_labels_known ? 4 : static_cast<int>(Choices().size()); }
+
+Eigen::Matrix3d WithSigns(const Eigen::Matrix3d& r, int choice) { return r * Choices()[static_cast<size_t>(choice)]; }
+
+// Index of the choice of base closest to `r` (Frobenius norm of base Q - r).
+int ChoiceOf(const Eigen::Matrix3d& base, const Eigen::Matrix3d& r, bool axis_labels_known) {
   int best = 0;
   double best_err = std::numeric_limits<double>::infinity();
-  for (int c = 0; c < 4; ++c) {
-    double err = 0;
-    for (int k = 0; k < 3; ++k) err += std::abs(d(k, k) - kSigns[c][k]);
+  for (int c = 0; c < NumChoices(axis_labels_known); ++c) {
+    const double err = (WithSigns(base, c) - r).norm();
     if (err < best_err) {
       best_err = err;
       best = c;
@@ -191,7 +206,7 @@ VanishingCalibration CalibrateViewsFromVanishingPoints(const std::vector<View>& 
     return options.R_hints.empty() ? kNone : options.R_hints[j];
   };
   for (size_t j = 0; j < m; ++j)
-    if (hint(j)) out.sign_choice[j] = ChoiceOf(base[j], *hint(j));
+    if (hint(j)) out.sign_choice[j] = ChoiceOf(base[j], *hint(j), options.axis_labels_known);
   if (out.sign_choice[0] < 0) out.sign_choice[0] = 0;  // the world-frame gauge (header)
 
   RefPlaneOptions so = options.solve;
@@ -223,7 +238,7 @@ VanishingCalibration CalibrateViewsFromVanishingPoints(const std::vector<View>& 
     todo.erase(best_j);
     double best_front = -1, best_rms = std::numeric_limits<double>::infinity();
     int best_choice = -1;
-    for (int c = 0; c < 4; ++c) {
+    for (int c = 0; c < NumChoices(options.axis_labels_known); ++c) {
       const std::vector<View> pair = {with_calibration(best_r, out.sign_choice[best_r]), with_calibration(best_j, c)};
       const RefPlaneResult r = SolveRefPlane(pair, reference, so);
       // Two views are often near-critical (small singular value ratio); the depths are still meaningful.

@@ -52,6 +52,11 @@ struct VanishingCalibrationOptions {
   // Optional per view: R_camera_world close to the truth; when given for a view, its sign choice is the proper
   // choice closest to it and the cheirality search is skipped for that view. Empty, or one per view.
   std::vector<std::optional<Eigen::Matrix3d>> R_hints;
+  // false: the three vanishing points of a view are orthogonal directions in unknown order (which is x, y, z
+  // is not known), so R = base Q over all 24 proper signed permutations Q instead of the 4 sign choices
+  // (Sec 3.4's 24-fold ambiguity); the same search (hint or cheirality + RMS) decides, and the world gauge
+  // becomes a common signed permutation of the axes.
+  bool axis_labels_known = true;
   // Cheirality: a sign choice is accepted when at least this fraction of the observations used in the solve
   // have positive depth in their view (noise can put a point seen at a grazing angle slightly behind).
   double min_front_fraction = 0.95;
@@ -81,7 +86,9 @@ struct VanishingCalibration {
   std::vector<Eigen::Matrix3d> K;               // per view (all equal in the constant modes)
   std::vector<Eigen::Matrix3d> R_camera_world;  // per view, det +1
   std::vector<double> focal_px_per_view;        // each view's own estimate (0 where it had none)
-  std::vector<int> sign_choice;                 // per view: index into {(+,+,+), (-,-,+), (-,+,-), (+,-,-)}
+  std::vector<int> sign_choice;                 // per view: index into the proper signed permutations Q
+                                                // (R = base Q): 0-3 the sign choices {(+,+,+), (-,-,+), (-,+,-),
+                                                // (+,-,-)}, 4-23 the ones that also permute the axes
   double front_fraction = 0;                    // of the final metric solve
   // RMS reprojection error (px) of the final metric solve. Check it: a view whose points are ALL behind it
   // (mirrored image) passes the cheirality test with a sign choice whose rays are inconsistent (measured: OK,

@@ -34,11 +34,19 @@ std::vector<VanishingPoints> Vps(const Scene& s, double eps, uint64_t seed) {
   return out;
 }
 
-void ExpectExactUpToTheWorldGauge(const Scene& s, const VanishingCalibration& cal) {
+void ExpectExactUpToTheWorldGauge(const Scene& s, const VanishingCalibration& cal, bool labels_known = true) {
   ASSERT_TRUE(cal.ok()) << cal.message;
-  // R_est = R_true D with one D = diag(+-1), det +1, for every view (a 180 deg rotation of the world frame).
+  // R_est = R_true D with one D = diag(+-1), det +1, for every view (a 180 deg rotation of the world frame);
+  // with the axis labels unknown D is a proper signed permutation (the world axes relabelled).
   const Eigen::Matrix3d d = s.cameras[0].R_camera_world.transpose() * cal.R_camera_world[0];
-  EXPECT_LE((d.cwiseAbs() - Eigen::Matrix3d::Identity()).norm(), 1e-9) << d;
+  if (labels_known) {
+    EXPECT_LE((d.cwiseAbs() - Eigen::Matrix3d::Identity()).norm(), 1e-9) << d;
+  } else {
+    const Eigen::Matrix3d a = d.cwiseAbs();
+    EXPECT_LE((a * a.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-9) << d;  // a permutation
+    EXPECT_LE((a.array() * (1 - a.array())).abs().maxCoeff(), 1e-9) << d;
+    EXPECT_GT(d.determinant(), 0);
+  }
   for (size_t j = 0; j < s.cameras.size(); ++j) {
     EXPECT_LE((cal.K[j] - s.cameras[j].K).norm(), 1e-8 * s.cameras[j].K.norm()) << j;
     EXPECT_LE((s.cameras[j].R_camera_world * d - cal.R_camera_world[j]).norm(), 1e-9) << j;
@@ -177,6 +185,40 @@ TEST(VanishingCalibration, BadInputIsAStatus) {
   VanishingCalibrationOptions bad;
   bad.min_front_fraction = 0;
   EXPECT_THROW(bad.Check(), InputError);
+}
+
+// The 24-fold case: each view's vanishing points in an unknown order (a random permutation per view) and with
+// random signs. Without hints, the search over the 24 proper signed permutations recovers K, R up to one common
+// relabelling of the world axes, and the metric reconstruction exactly.
+TEST(VanishingCalibration, NoiseFreeWithUnknownAxisLabelsIsExact) {
+  for (uint64_t seed : {71, 72, 73}) {
+    RandomSceneOptions so;
+    so.seed = seed;
+    so.num_views = 5;
+    so.num_points = 20;
+    const Scene s = RandomScene(so);
+    std::vector<VanishingPoints> vps = Vps(s, 0, seed);
+    std::mt19937_64 rng(seed);
+    int permuted = 0;
+    for (VanishingPoints& v : vps) {
+      Eigen::Vector3d a[3] = {v.x, v.y, v.z};
+      std::shuffle(a, a + 3, rng);
+      permuted += !(a[0] == v.x && a[1] == v.y);
+      v = {a[0], a[1], a[2]};
+    }
+    ASSERT_GT(permuted, 0);
+    VanishingCalibrationOptions o;
+    o.intrinsics = IntrinsicsMode::kConstantJoint;
+    o.axis_labels_known = false;
+    const VanishingCalibration cal = CalibrateViewsFromVanishingPoints(s.views, vps, s.reference, o);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    ExpectExactUpToTheWorldGauge(s, cal, /*labels_known=*/false);
+    // The same vanishing points with the labels declared known: the wrong labels cannot be fixed by signs.
+    VanishingCalibrationOptions known = o;
+    known.axis_labels_known = true;
+    const VanishingCalibration wrong = CalibrateViewsFromVanishingPoints(s.views, vps, s.reference, known);
+    EXPECT_TRUE(!wrong.ok() || wrong.rms_px > 1.0) << wrong.message << " rms " << wrong.rms_px;
+  }
 }
 
 }  // namespace

@@ -5,56 +5,14 @@
 #include <sstream>
 
 #include <apriltag/apriltag.h>
-#include <apriltag/tag16h5.h>
-#include <apriltag/tag25h9.h>
-#include <apriltag/tag36h10.h>
-#include <apriltag/tag36h11.h>
-#include <apriltag/tagCircle21h7.h>
-#include <apriltag/tagCircle49h12.h>
-#include <apriltag/tagCustom48h12.h>
-#include <apriltag/tagStandard41h12.h>
-#include <apriltag/tagStandard52h13.h>
-
 #include "common/check.h"
+#include "tagfamily/tag_family.h"
 
 namespace rigrecon::capture {
-namespace {
-
-struct FamilyEntry {
-  const char* name;
-  apriltag_family_t* (*create)();
-  void (*destroy)(apriltag_family_t*);
-};
-
-constexpr FamilyEntry kFamilies[] = {
-    {"tag16h5", tag16h5_create, tag16h5_destroy},
-    {"tag25h9", tag25h9_create, tag25h9_destroy},
-    {"tag36h10", tag36h10_create, tag36h10_destroy},
-    {"tag36h11", tag36h11_create, tag36h11_destroy},
-    {"tagCircle21h7", tagCircle21h7_create, tagCircle21h7_destroy},
-    {"tagCircle49h12", tagCircle49h12_create, tagCircle49h12_destroy},
-    {"tagCustom48h12", tagCustom48h12_create, tagCustom48h12_destroy},
-    {"tagStandard41h12", tagStandard41h12_create, tagStandard41h12_destroy},
-    {"tagStandard52h13", tagStandard52h13_create, tagStandard52h13_destroy},
-};
-
-const FamilyEntry* FindFamily(const std::string& name) {
-  for (const auto& f : kFamilies) {
-    if (name == f.name) return &f;
-  }
-  return nullptr;
-}
-
-}  // namespace
-
-std::vector<std::string> TagFamilyNames() {
-  std::vector<std::string> names;
-  for (const auto& f : kFamilies) names.emplace_back(f.name);
-  return names;
-}
+std::vector<std::string> TagFamilyNames() { return tagfamily::Names(); }
 
 void DetectorOptions::Check() const {
-  if (FindFamily(family) == nullptr) {
+  if (!tagfamily::Known(family)) {
     std::ostringstream os;
     os << "detector: unknown tag family '" << family << "' (known:";
     for (const auto& n : TagFamilyNames()) os << ' ' << n;
@@ -78,15 +36,15 @@ void DetectorOptions::Check() const {
 }
 
 struct TagDetector::Impl {
-  const FamilyEntry* entry = nullptr;
+  std::unique_ptr<tagfamily::Family> owner;
   apriltag_family_t* family = nullptr;
   apriltag_detector_t* detector = nullptr;
 };
 
 TagDetector::TagDetector(const DetectorOptions& options) : options_(options), impl_(std::make_unique<Impl>()) {
   options_.Check();
-  impl_->entry = FindFamily(options_.family);
-  impl_->family = impl_->entry->create();
+  impl_->owner = std::make_unique<tagfamily::Family>(options_.family);
+  impl_->family = impl_->owner->get();
   impl_->detector = apriltag_detector_create();
   RIGRECON_CHECK(impl_->family != nullptr && impl_->detector != nullptr);
   // libapriltag's own default (apriltag_detector_add_family) decodes up to 2 corrected bits; we keep that
@@ -101,7 +59,6 @@ TagDetector::TagDetector(const DetectorOptions& options) : options_(options), im
 
 TagDetector::~TagDetector() {
   if (impl_->detector != nullptr) apriltag_detector_destroy(impl_->detector);
-  if (impl_->family != nullptr) impl_->entry->destroy(impl_->family);
 }
 
 std::vector<TagDetection> TagDetector::Detect(const cv::Mat& gray) {

@@ -7,7 +7,7 @@
 
 #include <opencv2/core.hpp>
 
-struct apriltag_family;
+#include "tagfamily/tag_family.h"
 
 namespace rigrecon::synth {
 
@@ -20,8 +20,8 @@ class TagFamily {
   TagFamily(const TagFamily&) = delete;
   TagFamily& operator=(const TagFamily&) = delete;
 
-  const std::string& name() const { return name_; }
-  apriltag_family* get() const { return family_; }
+  const std::string& name() const { return family_.name(); }
+  apriltag_family* get() const { return family_.get(); }
   int total_width() const;      // bits across the whole image (tag36h11: 10)
   int width_at_border() const;  // bits across the detected border square (tag36h11: 8)
   int num_codes() const;
@@ -31,9 +31,7 @@ class TagFamily {
   static std::vector<std::string> Names();
 
  private:
-  std::string name_;
-  apriltag_family* family_ = nullptr;
-  void (*destroy_)(apriltag_family*) = nullptr;
+  tagfamily::Family family_;
 };
 
 }  // namespace rigrecon::synth

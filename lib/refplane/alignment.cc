@@ -174,4 +174,17 @@ double CameraErrorProjective(const std::vector<Eigen::Matrix<double, 3, 4>>& est
   return worst;
 }
 
+AlignmentError AlignSimilarityToScene(const Scene& scene, const RefPlaneResult& result, bool allow_rotation) {
+  std::vector<Eigen::Vector3d> ep, tp, ec, tc;
+  for (const auto& [id, x] : result.points) {
+    ep.push_back(x);
+    tp.push_back(scene.points.at(id));
+  }
+  for (const ViewResult& v : result.views) {
+    ec.push_back(v.center);
+    tc.push_back(scene.cameras[v.input_index].center_world);
+  }
+  return AlignSimilarity(ep, tp, ec, tc, allow_rotation);
+}
+
 }  // namespace rigrecon::refplane

@@ -10,6 +10,9 @@
 
 #include <Eigen/Core>
 
+#include "refplane/refplane_solver.h"
+#include "refplane/scene.h"
+
 namespace rigrecon::refplane {
 
 struct AlignmentError {
@@ -34,6 +37,10 @@ AlignmentError AlignSimilarity(const std::vector<Eigen::Vector3d>& est_points,
                                const std::vector<Eigen::Vector3d>& truth_points,
                                const std::vector<Eigen::Vector3d>& est_centers,
                                const std::vector<Eigen::Vector3d>& truth_centers, bool allow_rotation);
+
+// A finite result against its generated scene: every reconstructed point and camera centre paired with the truth,
+// then AlignSimilarity.
+AlignmentError AlignSimilarityToScene(const Scene& scene, const RefPlaneResult& result, bool allow_rotation);
 
 // Camera error for the projective alignment: max over views of min_sign |P_t/|P_t| -+ P_e H^-1 / |P_e H^-1||.
 double CameraErrorProjective(const std::vector<Eigen::Matrix<double, 3, 4>>& est,

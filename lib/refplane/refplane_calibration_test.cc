@@ -55,16 +55,7 @@ void ExpectExactUpToTheWorldGauge(const Scene& s, const VanishingCalibration& ca
   o.metric = true;
   const RefPlaneResult r = SolveRefPlane(cal.views, s.reference, o);
   ASSERT_TRUE(r.ok()) << r.message;
-  std::vector<Eigen::Vector3d> ep, tp, ec, tc;
-  for (const auto& [id, x] : r.points) {
-    ep.push_back(x);
-    tp.push_back(s.points.at(id));
-  }
-  for (const ViewResult& v : r.views) {
-    ec.push_back(v.center);
-    tc.push_back(s.cameras[v.input_index].center_world);
-  }
-  const AlignmentError a = AlignSimilarity(ep, tp, ec, tc, /*allow_rotation=*/true);
+  const AlignmentError a = AlignSimilarityToScene(s, r, /*allow_rotation=*/true);
   EXPECT_LE(a.max_rel, 1e-8);
   const Eigen::Matrix3d rot = a.T_truth_est.topLeftCorner(3, 3);
   EXPECT_GT(rot.determinant(), 0);  // no reflection

@@ -38,16 +38,7 @@ AlignmentError ScoreProjective(const Scene& scene, const RefPlaneResult& r) {
 }
 
 AlignmentError ScoreSimilarity(const Scene& scene, const RefPlaneResult& r, bool rotation) {
-  std::vector<Eigen::Vector3d> ep, tp, ec, tc;
-  for (const auto& [id, x] : r.points) {
-    ep.push_back(x);
-    tp.push_back(scene.points.at(id));
-  }
-  for (const ViewResult& v : r.views) {
-    ec.push_back(v.center);
-    tc.push_back(scene.cameras[v.input_index].center_world);
-  }
-  return AlignSimilarity(ep, tp, ec, tc, rotation);
+  return AlignSimilarityToScene(scene, r, rotation);
 }
 
 void ExpectExact(const Scene& scene, const RefPlaneResult& r) {

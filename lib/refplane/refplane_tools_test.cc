@@ -279,16 +279,7 @@ TEST(RefPlaneMetric, VanishingPointCalibrationFeedsAnExactMetricReconstruction) 
   o.metric = true;
   const RefPlaneResult r = SolveRefPlane(s.views, s.reference, o);
   ASSERT_TRUE(r.ok()) << r.message;
-  std::vector<Eigen::Vector3d> ep, tp, ec, tc;
-  for (const auto& [id, x] : r.points) {
-    ep.push_back(x);
-    tp.push_back(s.points.at(id));
-  }
-  for (const ViewResult& v : r.views) {
-    ec.push_back(v.center);
-    tc.push_back(s.cameras[v.input_index].center_world);
-  }
-  const AlignmentError a = AlignSimilarity(ep, tp, ec, tc, /*allow_rotation=*/false);
+  const AlignmentError a = AlignSimilarityToScene(s, r, /*allow_rotation=*/false);
   EXPECT_LE(a.max_rel, 1e-8);
   EXPECT_GT(a.T_truth_est(0, 0), 0);  // in front: positive scale, no reflection
   EXPECT_LE(r.rms_px, 1e-6);

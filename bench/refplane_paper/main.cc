@@ -1,4 +1,4 @@
-// refplane_paper: Rother & Carlsson Sec 6.1 synthetic experiments as MATH.md C.3 / C.4 set them up.
+// refplane_paper: Rother & Carlsson Sec 6.1 synthetic experiments as docs/math.md §C.3 / C.4 set them up.
 //   build/bench/refplane-paper [--trials 6] [--results bench/RESULTS.md]
 // Prints markdown tables; with --results replaces the "## refplane" section's paper part of that file.
 #include <cmath>

@@ -1,4 +1,4 @@
-// Typed publish/subscribe over lcm::LCM with validation before decode (DESIGN §5).
+// Typed publish/subscribe over lcm::LCM with validation before decode (docs/architecture.md §5).
 //
 //   rigrecon::bus::Bus bus("udpm://239.255.76.67:7667?ttl=1");          // throws InputError if LCM cannot start
 //   bus.Subscribe<rigrecon::tag_frame_t>(names.TagsPattern(), handler, validator);

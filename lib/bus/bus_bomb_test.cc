@@ -1,4 +1,4 @@
-// The allocation bomb of DESIGN §5 / NOTES.md: lcm-gen 1.3.1's decoder resizes vectors to the declared length
+// The allocation bomb of docs/architecture.md §5 / NOTES.md: lcm-gen 1.3.1's decoder resizes vectors to the declared length
 // before checking the buffer (measured: 4.5 GB peak RSS for a 26-byte datagram declaring 2e8 elements). Our
 // decode path must reject such datagrams with the process's peak RSS growing by less than 10 MB.
 // Not run under ASan (its shadow memory makes RSS meaningless): label nosan.

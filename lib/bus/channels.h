@@ -1,4 +1,4 @@
-// Channel names of a rig (DESIGN §3): <prefix>TAGS_<camera><suffix>, <prefix>CAPTURE_STATUS_<camera><suffix>,
+// Channel names of a rig (docs/architecture.md §3): <prefix>TAGS_<camera><suffix>, <prefix>CAPTURE_STATUS_<camera><suffix>,
 // <prefix>PLANAR_MOTION<suffix>, <prefix>REFPLANE<suffix>, <prefix>RECONSTRUCT_STATUS<suffix>. The prefix and
 // suffix let two rigs or two tests share one bus.
 #pragma once

@@ -13,7 +13,7 @@ namespace rigrecon::bus {
 
 enum class RejectReason : int {
   kNone = 0,
-  // Structural (before decoding): DESIGN §5.
+  // Structural (before decoding): docs/architecture.md §5.
   kTooLarge,          // datagram larger than DecodeLimits::max_message_bytes
   kTruncated,         // shorter than the 8-byte fingerprint
   kWrongType,         // fingerprint is not the subscribed type's

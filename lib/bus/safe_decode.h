@@ -1,4 +1,4 @@
-// Validation before decode (DESIGN §5). lcm-gen 1.3.1's C++ `_decodeNoHash` resizes every vector to the
+// Validation before decode (docs/architecture.md §5). lcm-gen 1.3.1's C++ `_decodeNoHash` resizes every vector to the
 // declared length before it checks the buffer: a 26-byte datagram declaring 2e8 elements allocates gigabytes,
 // and a string declaring length 0 makes std::string::assign(len - 1) throw. SafeDecode therefore walks the
 // datagram with the type's generated layout table (lcm_layout.h) and checks every declared length against

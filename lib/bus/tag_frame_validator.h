@@ -1,4 +1,4 @@
-// Semantic validation of tag_frame_t after a structurally safe decode (DESIGN §5): known camera ids, channel
+// Semantic validation of tag_frame_t after a structurally safe decode (docs/architecture.md §5): known camera ids, channel
 // and camera agree, sane image size, finite coordinates inside the image, bounded counts, and sane utime (not
 // before the camera's previous accepted frame by more than a tolerance, not far ahead of the clock).
 #pragma once

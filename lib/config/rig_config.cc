@@ -96,7 +96,7 @@ void CameraConfig::Check() const {
 }
 
 void ReconstructConfig::Check() const {
-  if (window < 14) throw InputError("reconstruct.window must be >= 14 (the trigonometric step needs 14 frames, MATH.md A.2)");
+  if (window < 14) throw InputError("reconstruct.window must be >= 14 (the trigonometric step needs 14 frames, docs/math.md §A.2)");
   if (step < 1) throw InputError("reconstruct.step must be >= 1");
   if (period_us <= 0) throw InputError("reconstruct.period_us must be positive");
   if (sync_tolerance_us <= 0) throw InputError("reconstruct.sync_tolerance_us must be positive");

@@ -1,4 +1,4 @@
-# Planar-motion solver (Angst & Pollefeys, ECCV 2010; MATH.md A), its scene generator, scoring and refinement.
+# Planar-motion solver (Angst & Pollefeys, ECCV 2010; docs/math.md §A), its scene generator, scoring and refinement.
 rigrecon_add_library(planar
   SOURCES planar_solver.cc planar_scene.cc planar_eval.cc planar_refine.cc planar_result_io.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen

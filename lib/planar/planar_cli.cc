@@ -79,7 +79,7 @@ void RegisterSolveCommand(CLI::App& app) {
     double noise_sigma = 0.0;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("planar", "planar-motion solver (Angst & Pollefeys, rank 5; MATH.md A)");
+  CLI::App* cmd = app.add_subcommand("planar", "planar-motion solver (Angst & Pollefeys, rank 5; docs/math.md §A)");
   cmd->add_option("--in", args->in, "observations JSON (rigrecon.observations/1)")->required();
   cmd->add_option("--out", args->out, "result JSON (rigrecon.planar_result/1)")->required();
   cmd->add_flag("--refine", args->refine, "nonlinear refinement after the closed form");
@@ -95,7 +95,7 @@ void RegisterEvalCommand(CLI::App& app) {
     std::string result, truth, json;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("planar", "score a planar result against ground truth (MATH.md A.9)");
+  CLI::App* cmd = app.add_subcommand("planar", "score a planar result against ground truth (docs/math.md §A.9)");
   cmd->add_option("--result", args->result, "result JSON (rigrecon.planar_result/1)")->required();
   cmd->add_option("--truth", args->truth, "ground truth JSON (rigrecon.groundtruth/1)")->required();
   cmd->add_option("--json", args->json, "write the errors as JSON here");

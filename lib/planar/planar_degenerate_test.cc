@@ -1,4 +1,4 @@
-// Degenerate and unobservable inputs (MATH.md A.10, C.5): each returns its own status, with and without pixel
+// Degenerate and unobservable inputs (docs/math.md §A.10, C.5): each returns its own status, with and without pixel
 // noise, and generic noisy scenes do not raise false alarms.
 #include <cmath>
 #include <limits>

@@ -1,4 +1,4 @@
-// Gauge of the planar-motion reconstruction and its alignment (MATH.md A.9).
+// Gauge of the planar-motion reconstruction and its alignment (docs/math.md §A.9).
 //
 // Image-preserving transformations of a solution (axis frame: a = e3, V = [e1 e2]; both solutions are first
 // expressed in their own axis frame U = [V^T; a^T]):

@@ -1,6 +1,6 @@
 // Closed-form planar-motion reconstruction from several static affine cameras without point correspondences
 // between cameras: M. Angst and M. Pollefeys, "5D Motion Subspaces for Planar Motions", ECCV 2010 (§5), with
-// the steps the paper leaves to its supplement as derived in shared/MATH.md (the design notes) §A (A.0-A.8).
+// the steps the paper leaves to its supplement as derived in docs/math.md §A (A.0-A.8).
 //
 // Model (MATH A.0, paper Eq 1-3). Object point s (object frame), frame f: world point
 //   X_f = R(a, alpha_f) s + V t_f,
@@ -9,7 +9,7 @@
 // Output frame: axis a = e3, plane basis V = [e1 e2] (right-handed), so T_world_object(f) =
 // [R(e3, alpha_f), (t_f, 0); 0 1]. Object frame = world frame at the gauge below.
 //
-// Pipeline (each step cites MATH.md and the paper):
+// Pipeline (each step cites docs/math.md and the paper):
 //   A.1  W = [W^1 .. W^K] (F x 2 sum N_k, column 2n+r of W^k = image row r of point n), pixels normalised per
 //        camera (centroid) with one global scale (so pixel noise stays equally weighted); rank-5 subspace by
 //        subspace iteration (or a full SVD, option); with 4 columns the rank-4 + ones variant (§5.1).
@@ -22,7 +22,7 @@
 //        fixed explicitly: every camera's point centroid at height 0, planar centroid of all points at 0,
 //        t_1 = 0, alpha_1 = 0, mean_k rho_k = 1 (pixels per world unit), net rotation >= 0.
 //
-// Departures from MATH.md / the paper (noise-free results are identical):
+// Departures from docs/math.md / the paper (noise-free results are identical):
 //   * A.1: the rank-5 subspace comes from a block subspace iteration (Rayleigh-Ritz, block 10) instead of a full
 //     SVD (Options::factorization); 4-column case: Mh = orth([U_4, 1]) (orthonormal, so u = Mh^T 1).
 //   * A.8: rows 4-5 of At are averaged over the points of each camera (the model says they are equal), which

@@ -1,4 +1,4 @@
-// Geometry tests of the closed-form planar-motion solver (MATH.md A): exact recovery up to the gauge of A.9 on
+// Geometry tests of the closed-form planar-motion solver (docs/math.md §A): exact recovery up to the gauge of A.9 on
 // randomised noise-free scenes, the paper's two minimal cases, invariances, and the scoring itself.
 #include "planar/planar_solver.h"
 

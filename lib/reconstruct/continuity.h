@@ -1,4 +1,4 @@
-// Continuity of the sliding-window solutions (DESIGN §1 stage 5, MATH.md A.9).
+// Continuity of the sliding-window solutions (docs/architecture.md §1 stage 5, docs/math.md §A.9).
 //
 // Each window's planar solution is defined only up to the gauge group of MATH A.9: a world similarity that
 // keeps the axis (scale sig > 0, rotation phi about the axis, in-plane reflection eps = +-1 (the factorization

@@ -1,4 +1,4 @@
-// Keyframe selection for the sliding window (MATH.md C.1): a window of F consecutive frames of smooth motion
+// Keyframe selection for the sliding window (docs/math.md §C.1): a window of F consecutive frames of smooth motion
 // barely spans the 5-D motion subspace and the closed form then degrades badly (trig conditioning ~1e-3), so
 // the window's frames are chosen from a longer history to spread in image motion, which for a rigid object on
 // a plane means spread in rotation and translation.

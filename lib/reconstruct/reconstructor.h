@@ -1,4 +1,4 @@
-// The reconstruction service's logic (DESIGN §1), as a library class that tests drive directly and that
+// The reconstruction service's logic (docs/architecture.md §1), as a library class that tests drive directly and that
 // services/reconstruct/main.cc runs live (LCM) or on a log (replay).
 //
 //   ingest   TAGS_<cam> through bus::MessageRouter (SafeDecode, TagFrameValidator: configured cameras only)

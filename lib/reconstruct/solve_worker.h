@@ -1,4 +1,4 @@
-// A single background thread that runs solver tasks for the live service (DESIGN §1: ingest must never wait
+// A single background thread that runs solver tasks for the live service (docs/architecture.md §1: ingest must never wait
 // for a solve). One task runs at a time; at most one more waits. Posting while one waits replaces the waiting
 // one (the newer window supersedes it: in real time a stale window's result is worth less than a fresh one),
 // so the queue never grows and a slow solve can only delay results, never ingest.

@@ -17,7 +17,7 @@
 
 namespace rigrecon::reconstruct {
 
-// One static affine camera of a planar solution (MATH.md A.7-A.8).
+// One static affine camera of a planar solution (docs/math.md §A.7-A.8).
 struct PlanarCamera {
   std::string id;
   Eigen::Matrix<double, 2, 4> P = Eigen::Matrix<double, 2, 4>::Zero();  // px <- rig frame: x = P (X, 1)

@@ -1,4 +1,4 @@
-// Scoring a reference-plane result against ground truth after the gauge alignment of MATH.md B.9.
+// Scoring a reference-plane result against ground truth after the gauge alignment of docs/math.md §B.9.
 //   projective: X_truth ~ H X_est, H 4x4 from the 6 2x2 minors per point (DLT, both sets normalised), points and
 //               camera centres together; errors after dehomogenising, relative to the RMS spread of the truth.
 //   similarity: X_truth = s R X_est + t (Umeyama; scale may be negative when rotation is fixed) - the metric gauge.

@@ -1,4 +1,4 @@
-// Metric mode from vanishing points for a whole set of views (Rother & Carlsson Secs 3.3-3.4, MATH.md B.7):
+// Metric mode from vanishing points for a whole set of views (Rother & Carlsson Secs 3.3-3.4, docs/math.md §B.7):
 // per view K (zero skew, square pixels) and R_camera_world from the images of the world x, y, z directions,
 //  - with intrinsics declared constant: ONE K for all views, the joint least-squares estimate over all views'
 //    orthogonality constraints v_a^T w v_b = 0 (w = K^-T K^-1, 3 per view, 4 unknowns), then each R_j re-derived

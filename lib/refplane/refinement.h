@@ -1,5 +1,5 @@
 // Beyond the paper: bundle adjustment of a reference-plane result (Ceres) and the Sturm-Triggs projective
-// factorisation baseline (MATH.md B.8) used for the comparisons of bench/refplane_paper.
+// factorisation baseline (docs/math.md §B.8) used for the comparisons of bench/refplane_paper.
 #pragma once
 
 #include <map>

@@ -1,5 +1,5 @@
 // Reference-plane reconstruction: Rother & Carlsson, "Linear Multi View Reconstruction and Camera Recovery
-// Using a Reference Plane", IJCV 49(2/3), 2002. Details the paper leaves open: shared/MATH.md (the design notes) §B.
+// Using a Reference Plane", IJCV 49(2/3), 2002. Details the paper leaves open: docs/math.md §B.
 //
 // Problem. m views (images), n 3-D points; four coplanar reference points visible in every view. Per view j
 // the basis homography H_j (3x3, pixels <- canonical basis, Eq 23, MATH B.1) maps the four reference image

@@ -1,5 +1,5 @@
 // Synthetic scenes with ground truth for the reference-plane solver: random scenes with full, missing and
-// band-structured visibility (the paper's Sec 5.2.2 / Figs 13, 17), and the Sec 6.1 cube set-up as MATH.md C.3
+// band-structured visibility (the paper's Sec 5.2.2 / Figs 13, 17), and the Sec 6.1 cube set-up as docs/math.md §C.3
 // describes it. World frame: z up, the reference square on z = 0. Cameras perspective, pixels = K R (X - C).
 #pragma once
 

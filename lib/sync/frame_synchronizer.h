@@ -1,4 +1,4 @@
-// FrameSynchronizer (DESIGN §1, stage 2): cameras are not hardware-triggered, so the service resamples every
+// FrameSynchronizer (docs/architecture.md §1, stage 2): cameras are not hardware-triggered, so the service resamples every
 // camera's point tracks on one common reference-time grid.
 //
 // Time: every time here comes from message utimes only (deterministic replay). Camera k stamps exposures on its

@@ -188,7 +188,7 @@ std::string MakeRigYaml(const Scene& scene, const std::string& name) {
       << "    clock_offset_us: " << c.clock_offset_us << "\n";
   }
   // Window F = 60 frames (step 10), fewer for short renders so that a few windows fit (>= 20 > the 14 the
-  // trigonometric step needs, MATH.md A.2).
+  // trigonometric step needs, docs/math.md §A.2).
   const int window = std::clamp(o.NumFrames() / 3, 20, 60);
   y << "reconstruct:\n"
     << "  window: " << window << "\n"

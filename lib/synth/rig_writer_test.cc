@@ -89,7 +89,7 @@ TEST(RigWriter, SameSeedGivesIdenticalFilesAndAnotherSeedDoesNot) {
 }
 
 // W: rows = frames, columns = (camera, point, image row) under each camera's affine approximation P_affine.
-// For planar motion W = M A with M = (cos, 1 - cos, sin, t1, t2) per frame (MATH.md A.0): rank <= 5 exactly.
+// For planar motion W = M A with M = (cos, 1 - cos, sin, t1, t2) per frame (docs/math.md §A.0): rank <= 5 exactly.
 Eigen::VectorXd TrajectorySingularValues(const Scene& scene, int first_frame, int num_frames) {
   const io::GroundTruth gt = MakeGroundTruth(scene);
   const int cols = static_cast<int>(gt.cameras.size() * gt.object_points.size() * 2);
@@ -123,7 +123,7 @@ TEST(Motion, DefaultTrajectorySpansTheFiveDimensionalSubspace) {
   const Scene scene = BuildScene(PresetOptions("default"));
   const int n = scene.options.NumFrames(), cols = 4 * 25 * 2;
   ExpectSpans(TrajectorySingularValues(scene, 0, n), n, cols, "whole run");
-  // Every service window of 60 frames (2 s) spans it too (MATH.md C.1: smooth motion over a short window is
+  // Every service window of 60 frames (2 s) spans it too (docs/math.md §C.1: smooth motion over a short window is
   // the weak case).
   Eigen::VectorXd worst;
   for (int f0 = 0; f0 + 60 <= n; f0 += 15) {

@@ -193,7 +193,7 @@ ObjectPose Scene::PoseAt(int64_t utime) const {
   const double w = 2 * kPi / o.motion_period_s;
   const double* ph = motion_phase;
   // Incommensurate fractions of the base period, so that cos(angle), sin(angle), t1, t2 and 1 stay linearly
-  // independent over any window longer than about a third of the period (MATH.md A.10, C.1).
+  // independent over any window longer than about a third of the period (docs/math.md §A.10, C.1).
   const Eigen::Vector2d lissajous(o.amplitude_x * std::sin(w * tau + ph[0]),
                                   o.amplitude_y * std::sin(w / 0.63 * tau + ph[1]));
   const double sweep = o.angle_amplitude * (0.75 * std::sin(w / 0.71 * tau + ph[2]) +

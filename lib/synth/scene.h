@@ -16,7 +16,7 @@
 //   `T_a_b` maps points in frame b to frame a (p_a = T_a_b p_b).
 // * Object frame: the box's own frame; the box occupies [-a, a] x [-a, a] x [0, h] (a = box_size / 2,
 //   h = box_height), so the object frame origin lies on the ground in the middle of the box's footprint.
-//   Motion (MATH.md A.0 with axis a = e3, V = [e1 e2]): T_world_object = [Rz(angle), (t1, t2, 0); 0 1].
+//   Motion (docs/math.md §A.0 with axis a = e3, V = [e1 e2]): T_world_object = [Rz(angle), (t1, t2, 0); 0 1].
 // * Tag frame (the frame libapriltag's pose estimator uses): origin at the tag centre, x to the right of the
 //   printed tag image, y down the printed image, z into the tag (away from a viewer who reads it). The tag's
 //   visible face therefore has outward normal -z. With half size s = tag_size / 2 (tag_size = edge of the
@@ -49,7 +49,7 @@ namespace rigrecon::synth {
 inline constexpr double kApriltagPixelOffset = 0.5;
 
 // Trajectory of the box on the ground. Only kLissajous spans the 5-D planar-motion subspace robustly
-// (MATH.md A.10); the others are the degenerate inputs of MATH.md C.5, for solver tests.
+// (docs/math.md §A.10); the others are the degenerate inputs of docs/math.md §C.5, for solver tests.
 enum class MotionType {
   kLissajous,    // t on a Lissajous-like curve, angle sweeping widely back and forth (independent periods)
   kCircle,       // driving on a circle, heading tangent to it: rank W = 3

@@ -1,7 +1,7 @@
 // Top view of a planar reconstruction (rigrecon-plot): the object's trajectory and the cameras' viewing
 // directions projected on the motion plane, drawn against the ground truth when given. The estimate is
 // placed on the ground truth by a 2-D similarity (rotation, uniform scale, translation; a reflection when it
-// fits better: the factorization cannot tell the sense of rotation, MATH.md A.9) fitted to the trajectory of
+// fits better: the factorization cannot tell the sense of rotation, docs/math.md §A.9) fitted to the trajectory of
 // the centroid of the object points both know. Also writes the reconstructed points as PLY.
 #pragma once
 
@@ -46,7 +46,7 @@ struct TopViewStats {
   int frames_compared = 0;
   // Per camera (with truth): angle between the true optical axis and the estimated affine viewing direction
   // (null vector of P's 2x3 block), after the fitted in-plane rotation. Sign and the mirror through the
-  // motion plane are gauges of the affine camera (MATH.md A.9) and are taken as they fit best.
+  // motion plane are gauges of the affine camera (docs/math.md §A.9) and are taken as they fit best.
   std::map<std::string, double> camera_direction_error_deg;
 };
 

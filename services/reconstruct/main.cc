@@ -1,4 +1,4 @@
-// rigrecon-reconstruct: the reconstruction service (DESIGN §1). Live: subscribes to the rig's TAGS_ channels
+// rigrecon-reconstruct: the reconstruction service (docs/architecture.md §1). Live: subscribes to the rig's TAGS_ channels
 // and publishes PLANAR_MOTION, REFPLANE and RECONSTRUCT_STATUS until SIGINT/SIGTERM. --replay LOG: reads an
 // lcm-log in-process as fast as possible, with time taken only from the log, and writes the same results to
 // --out-log and the final rig estimate to --out-json (byte-identical across runs).

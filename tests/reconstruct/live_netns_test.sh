@@ -41,6 +41,6 @@ check "recorder saw the results" \
 # lcm-logger's log works with --replay (it also holds our result channels, which the replay ignores).
 "$recon" --config "$dir/rig.yaml" --replay "$dir/recorded.lcm" --out-json "$dir/replayed.json" --log-level warn
 check "lcm-logger's log replays in-process" "grep -q '\"format\": \"rigrecon.planar_result/1\"' '$dir/replayed.json'"
-# (Live results are not compared with the replay: udpm and wall-clock pacing are lossy, DESIGN §7.)
+# (Live results are not compared with the replay: udpm and wall-clock pacing are lossy, docs/architecture.md §7.)
 [[ $fail -eq 0 ]] && echo "all passed" || echo "some FAILED"
 exit $fail

@@ -13,7 +13,7 @@
 #endif
 
 int main(int argc, char** argv) {
-  CLI::App app{"rigrecon-eval: score a result against ground truth after the gauge alignment of MATH.md A.9 / B.9"};
+  CLI::App app{"rigrecon-eval: score a result against ground truth after the gauge alignment of docs/math.md §A.9 / B.9"};
   app.require_subcommand(1);
 #if RIGRECON_HAVE_PLANAR_CLI
   rigrecon::planar::RegisterEvalCommand(app);

@@ -2,7 +2,7 @@
 // world tags and a reference tag on the ground, scaled-orthographic cameras that are not triggered together),
 // the tag_frame_t stream the capture daemons would publish for it (with clock offsets, random drops, noise,
 // daemon outages that restart seq at 0), lcm-log writing/reading through lcm::LogFile, and an oracle planar
-// solver that returns the exact solution of any window in a random member of the gauge group of MATH.md A.9
+// solver that returns the exact solution of any window in a random member of the gauge group of docs/math.md §A.9
 // (so the service's continuity has to undo a different gauge every window).
 #pragma once
 

@@ -70,19 +70,6 @@ void AddFlags(CLI::App& app, Flags& f) {
 
 bool Given(const CLI::App& app, const char* name) { return app.count(name) > 0; }
 
-DetectorOptions DetectorFromConfig(const config::DetectorConfig& d) {
-  DetectorOptions o;
-  o.family = d.family;
-  o.quad_decimate = d.quad_decimate;
-  o.quad_sigma = d.quad_sigma;
-  o.nthreads = d.nthreads;
-  o.refine_edges = d.refine_edges;
-  o.decode_sharpening = d.decode_sharpening;
-  o.max_hamming = d.max_hamming;
-  o.min_decision_margin = d.min_decision_margin;
-  return o;
-}
-
 // Rig YAML -> daemon options for one camera (before the flags are applied).
 void ApplyRigConfig(const config::RigConfig& rig, const std::string& camera_id, DaemonOptions* o) {
   const config::CameraConfig* cam = rig.FindCamera(camera_id);
@@ -101,7 +88,7 @@ void ApplyRigConfig(const config::RigConfig& rig, const std::string& camera_id, 
   o->source.width = cam->width;
   o->source.height = cam->height;
   o->source.pixel_format = cam->pixel_format;
-  o->detector = DetectorFromConfig(rig.detector);
+  o->detector = rig.detector;
   o->lcm_url = rig.lcm.url;
   o->channel_prefix = rig.lcm.channel_prefix;
   o->channel_suffix = rig.lcm.channel_suffix;
@@ -194,7 +181,7 @@ int RunCaptureMain(int argc, char** argv) {
         std::vector<std::string> reversed(args.rbegin(), args.rend() - 1);
         app.parse(reversed);
         const config::RigConfig rig = config::LoadRigConfig(path);
-        DetectorOptions d = DetectorFromConfig(rig.detector);
+        DetectorOptions d = rig.detector;
         ApplyDetectorFlags(app, f, &d);
         d.Check();
         return d;

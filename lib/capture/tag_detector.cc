@@ -2,38 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include <apriltag/apriltag.h>
 #include "common/check.h"
 #include "tagfamily/tag_family.h"
 
 namespace rigrecon::capture {
-std::vector<std::string> TagFamilyNames() { return tagfamily::Names(); }
-
-void DetectorOptions::Check() const {
-  if (!tagfamily::Known(family)) {
-    std::ostringstream os;
-    os << "detector: unknown tag family '" << family << "' (known:";
-    for (const auto& n : TagFamilyNames()) os << ' ' << n;
-    os << ')';
-    throw InputError(os.str());
-  }
-  if (!std::isfinite(quad_decimate) || quad_decimate < 1.0) {
-    throw InputError("detector: quad_decimate must be >= 1 (got " + std::to_string(quad_decimate) + ")");
-  }
-  if (!std::isfinite(quad_sigma)) throw InputError("detector: quad_sigma must be finite");
-  if (nthreads < 1 || nthreads > 64) {
-    throw InputError("detector: nthreads must be in 1..64 (got " + std::to_string(nthreads) + ")");
-  }
-  if (!std::isfinite(decode_sharpening) || decode_sharpening < 0.0) {
-    throw InputError("detector: decode_sharpening must be >= 0");
-  }
-  if (max_hamming < 0 || max_hamming > 3) {
-    throw InputError("detector: max_hamming must be in 0..3 (got " + std::to_string(max_hamming) + ")");
-  }
-  if (!std::isfinite(min_decision_margin)) throw InputError("detector: min_decision_margin must be finite");
-}
 
 struct TagDetector::Impl {
   std::unique_ptr<tagfamily::Family> owner;

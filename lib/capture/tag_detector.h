@@ -1,6 +1,6 @@
 // AprilTag detection for the capture daemon: a thin RAII wrapper over libapriltag 3.3.0 with every detector
 // parameter configurable, plus the two filters the daemon applies (max Hamming, min decision margin).
-// Pixel convention (whole project, as libapriltag): the centre of the top-left pixel is (0, 0), x right, y down.
+// Pixel coordinates of the detections: rigrecon's pixel convention, docs/formats.md (libapriltag's own).
 #pragma once
 
 #include <array>
@@ -10,22 +10,12 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include "config/detector_config.h"
+
 namespace rigrecon::capture {
 
-struct DetectorOptions {
-  // libapriltag family name: tag16h5, tag25h9, tag36h10, tag36h11, tagCircle21h7, tagCircle49h12,
-  // tagCustom48h12, tagStandard41h12, tagStandard52h13.
-  std::string family = "tag36h11";
-  double quad_decimate = 2.0;      // >= 1: quads are found on an image decimated by this factor
-  double quad_sigma = 0.0;         // px: Gaussian blur of the segmentation image (0 = none)
-  int nthreads = 1;                // >= 1: libapriltag worker threads
-  bool refine_edges = true;        // snap quad edges to strong gradients
-  double decode_sharpening = 0.25; // >= 0: sharpening of the decoded bits
-  int max_hamming = 2;             // 0..3: detections with more corrected bits are dropped (2 = libapriltag's default)
-  double min_decision_margin = 0;  // detections with a smaller decision margin are dropped
-
-  void Check() const;  // throws InputError naming the bad parameter
-};
+// The detector's options are the rig YAML's `detector:` section: one struct (config/detector_config.h).
+using DetectorOptions = config::DetectorConfig;
 
 struct TagDetection {
   int id = 0;
@@ -52,8 +42,5 @@ class TagDetector {
   DetectorOptions options_;
   std::unique_ptr<Impl> impl_;
 };
-
-// Names of the families this build of libapriltag provides.
-std::vector<std::string> TagFamilyNames();
 
 }  // namespace rigrecon::capture

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -9,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/check.h"
+#include "tagfamily/tag_family.h"
 
 namespace rigrecon::config {
 namespace fs = std::filesystem;
@@ -60,19 +62,91 @@ void CheckKnownKeys(const YAML::Node& node, const std::set<std::string>& known, 
   }
 }
 
+// ---- The reconstruction service's live parameters (reconstruct: beyond the window; docs/formats.md). One list
+// of the fields gives the known keys, the parsing and the printing.
+#define RIGRECON_RECONSTRUCT_SERVICE_FIELDS(X)                                                                  \
+  X(keyframe_min_coverage) X(sync_max_delay_us) X(backwards_tolerance_us) X(merge_max_rms_px)                 \
+  X(merge_max_camera_rel) X(merge_min_windows_for_gate) X(reanchor_rms_ratio) X(reanchor_min_rig_rms_px)       \
+  X(refplane_period_us) X(refplane_max_object_frames) X(status_period_us) X(max_trajectory_frames) X(warm_start) \
+  X(live_async_solve) X(live_refine_budget_ms)
+#define RIGRECON_REALTIME_SOLVER_FIELDS(X)                                                                     \
+  X(planar_max_iterations) X(planar_function_tolerance) X(planar_parameter_tolerance)                         \
+  X(refplane_check_visibility) X(refplane_near_plane) X(refplane_near_plane_threshold)                        \
+  X(refplane_reweight_max_iterations)
+#define RIGRECON_FIELD_NAME(field) #field,
+
+std::set<std::string> ReconstructKeys() {
+  return {"window", "step", "period_us", "sync_tolerance_us", "keyframe_history", "refine", "max_buffer_frames",
+          "solver", RIGRECON_RECONSTRUCT_SERVICE_FIELDS(RIGRECON_FIELD_NAME)};
+}
+
+void ParseReconstructService(const YAML::Node& n, ReconstructConfig* r, const std::string& what) {
+#define RIGRECON_PARSE_FIELD(field) r->field = Get(n, #field, r->field, "reconstruct");
+  RIGRECON_RECONSTRUCT_SERVICE_FIELDS(RIGRECON_PARSE_FIELD)
+#undef RIGRECON_PARSE_FIELD
+  if (const YAML::Node s = n["solver"]) {
+    CheckKnownKeys(s, {RIGRECON_REALTIME_SOLVER_FIELDS(RIGRECON_FIELD_NAME)}, what + ": reconstruct.solver");
+#define RIGRECON_PARSE_FIELD(field) r->solver.field = Get(s, #field, r->solver.field, "reconstruct.solver");
+    RIGRECON_REALTIME_SOLVER_FIELDS(RIGRECON_PARSE_FIELD)
+#undef RIGRECON_PARSE_FIELD
+  }
+}
+
+void EmitReconstruct(const ReconstructConfig& r, YAML::Emitter* e) {
+  YAML::Emitter& out = *e;
+  auto kv = [&out](const char* key, const auto& value) { out << YAML::Key << key << YAML::Value << value; };
+  out << YAML::Key << "reconstruct" << YAML::Value << YAML::BeginMap;
+  kv("window", r.window);
+  kv("step", r.step);
+  kv("period_us", r.period_us);
+  kv("sync_tolerance_us", r.sync_tolerance_us);
+  kv("keyframe_history", r.keyframe_history);
+  kv("refine", r.refine);
+  kv("max_buffer_frames", r.max_buffer_frames);
+#define RIGRECON_EMIT_FIELD(field) kv(#field, r.field);
+  RIGRECON_RECONSTRUCT_SERVICE_FIELDS(RIGRECON_EMIT_FIELD)
+  out << YAML::Key << "solver" << YAML::Value << YAML::BeginMap;
+#undef RIGRECON_EMIT_FIELD
+#define RIGRECON_EMIT_FIELD(field) kv(#field, r.solver.field);
+  RIGRECON_REALTIME_SOLVER_FIELDS(RIGRECON_EMIT_FIELD)
+#undef RIGRECON_EMIT_FIELD
+  out << YAML::EndMap << YAML::EndMap;
+}
+
+// Throws "<key> must be in [lo, hi] (got v)" unless lo <= v <= hi (and v is finite).
+template <class T>
+void CheckRange(const char* key, T value, T lo, T hi) {
+  if (!(value >= lo && value <= hi)) {
+    std::ostringstream os;
+    os << key << " must be in [" << lo << ", " << hi << "] (got " << value << ")";
+    throw InputError(os.str());
+  }
+}
+
 }  // namespace
 
 void DetectorConfig::Check() const {
-  static const std::set<std::string> kFamilies = {"tag16h5", "tag25h9", "tag36h10", "tag36h11", "tagCircle21h7",
-                                                  "tagCircle49h12", "tagCustom48h12", "tagStandard41h12",
-                                                  "tagStandard52h13"};
-  if (kFamilies.count(family) == 0) throw InputError("detector.family: unknown tag family '" + family + "'");
-  if (!(quad_decimate >= 1.0)) throw InputError("detector.quad_decimate must be >= 1");
-  if (!(quad_sigma >= 0.0)) throw InputError("detector.quad_sigma must be >= 0");
-  if (nthreads < 1 || nthreads > 64) throw InputError("detector.nthreads must be in 1..64");
-  if (!(decode_sharpening >= 0.0)) throw InputError("detector.decode_sharpening must be >= 0");
-  if (max_hamming < 0 || max_hamming > 3) throw InputError("detector.max_hamming must be in 0..3");
-  if (!(min_decision_margin >= 0.0)) throw InputError("detector.min_decision_margin must be >= 0");
+  if (!tagfamily::Known(family)) {
+    std::string known;
+    for (const auto& n : tagfamily::Names()) known += (known.empty() ? "" : ", ") + n;
+    throw InputError("detector.family: unknown tag family '" + family + "' (known: " + known + ")");
+  }
+  if (!std::isfinite(quad_decimate) || quad_decimate < 1.0) {
+    throw InputError("detector.quad_decimate must be >= 1 (got " + std::to_string(quad_decimate) + ")");
+  }
+  if (!std::isfinite(quad_sigma)) throw InputError("detector.quad_sigma must be finite");
+  if (nthreads < 1 || nthreads > 64) {
+    throw InputError("detector.nthreads must be in 1..64 (got " + std::to_string(nthreads) + ")");
+  }
+  if (!std::isfinite(decode_sharpening) || decode_sharpening < 0.0) {
+    throw InputError("detector.decode_sharpening must be >= 0");
+  }
+  if (max_hamming < 0 || max_hamming > 3) {
+    throw InputError("detector.max_hamming must be in 0..3 (got " + std::to_string(max_hamming) + ")");
+  }
+  if (!std::isfinite(min_decision_margin) || min_decision_margin < 0.0) {
+    throw InputError("detector.min_decision_margin must be >= 0");
+  }
 }
 
 void CameraConfig::Check() const {
@@ -102,6 +176,47 @@ void ReconstructConfig::Check() const {
   if (sync_tolerance_us <= 0) throw InputError("reconstruct.sync_tolerance_us must be positive");
   if (keyframe_history < window) throw InputError("reconstruct.keyframe_history must be >= window");
   if (max_buffer_frames < 4) throw InputError("reconstruct.max_buffer_frames must be >= 4");
+  CheckService();
+}
+
+void ReconstructConfig::CheckService() const {
+  constexpr int64_t kMinute = 60'000'000;  // µs
+  if (window > 5000) throw InputError("reconstruct.window must be <= 5000 (the closed form is O(F) per window)");
+  CheckRange("reconstruct.step", step, 1, 100'000);
+  CheckRange("reconstruct.keyframe_history", keyframe_history, window, 100'000);
+  CheckRange("reconstruct.keyframe_min_coverage", keyframe_min_coverage, 0.0, 1.0);
+  if (sync_max_delay_us != -1) CheckRange("reconstruct.sync_max_delay_us (-1 = automatic)", sync_max_delay_us, int64_t{0}, kMinute);
+  CheckRange("reconstruct.backwards_tolerance_us", backwards_tolerance_us, int64_t{0}, kMinute);
+  if (!(merge_max_rms_px > 0)) throw InputError("reconstruct.merge_max_rms_px must be positive");
+  CheckRange("reconstruct.merge_max_rms_px", merge_max_rms_px, 0.0, 1000.0);
+  if (!(merge_max_camera_rel > 0)) throw InputError("reconstruct.merge_max_camera_rel must be positive");
+  CheckRange("reconstruct.merge_max_camera_rel", merge_max_camera_rel, 0.0, 10.0);
+  CheckRange("reconstruct.merge_min_windows_for_gate", merge_min_windows_for_gate, 0, 1'000'000);
+  if (!(reanchor_rms_ratio >= 0 && reanchor_rms_ratio < 1)) {
+    throw InputError("reconstruct.reanchor_rms_ratio must be in [0, 1) (got " + std::to_string(reanchor_rms_ratio) + ")");
+  }
+  CheckRange("reconstruct.reanchor_min_rig_rms_px", reanchor_min_rig_rms_px, 0.0, 1000.0);
+  CheckRange("reconstruct.refplane_period_us", refplane_period_us, int64_t{0}, 60 * kMinute);
+  CheckRange("reconstruct.refplane_max_object_frames", refplane_max_object_frames, 0, window);
+  CheckRange("reconstruct.status_period_us", status_period_us, int64_t{1000}, kMinute);
+  CheckRange("reconstruct.max_trajectory_frames", max_trajectory_frames, int64_t{0}, int64_t{1'000'000'000});
+  CheckRange("reconstruct.live_refine_budget_ms", live_refine_budget_ms, 0.0, 10'000.0);
+  solver.Check();
+}
+
+void RealtimeSolverConfig::Check() const {
+  CheckRange("reconstruct.solver.planar_max_iterations", planar_max_iterations, 1, 1000);
+  if (!(planar_function_tolerance > 0)) throw InputError("reconstruct.solver.planar_function_tolerance must be positive");
+  CheckRange("reconstruct.solver.planar_function_tolerance", planar_function_tolerance, 0.0, 0.1);
+  if (!(planar_parameter_tolerance > 0)) throw InputError("reconstruct.solver.planar_parameter_tolerance must be positive");
+  CheckRange("reconstruct.solver.planar_parameter_tolerance", planar_parameter_tolerance, 0.0, 0.1);
+  static const std::set<std::string> kModes = {"none", "iterative", "threshold", "fixed_count"};
+  if (kModes.count(refplane_near_plane) == 0) {
+    throw InputError("reconstruct.solver.refplane_near_plane must be none, iterative, threshold or fixed_count, not '" +
+                     refplane_near_plane + "'");
+  }
+  CheckRange("reconstruct.solver.refplane_near_plane_threshold", refplane_near_plane_threshold, 0.0, 1.0);
+  CheckRange("reconstruct.solver.refplane_reweight_max_iterations", refplane_reweight_max_iterations, 0, 100);
 }
 
 const CameraConfig* RigConfig::FindCamera(const std::string& id) const {
@@ -205,8 +320,7 @@ RigConfig ParseRigConfig(const std::string& yaml_text, const std::string& base_d
       }
     }
     if (const YAML::Node n = root["reconstruct"]) {
-      CheckKnownKeys(n, {"window", "step", "period_us", "sync_tolerance_us", "keyframe_history", "refine",
-                         "max_buffer_frames"}, what + ": reconstruct");
+      CheckKnownKeys(n, ReconstructKeys(), what + ": reconstruct");
       ReconstructConfig& r = cfg.reconstruct;
       r.window = Get(n, "window", r.window, "reconstruct");
       r.step = Get(n, "step", r.step, "reconstruct");
@@ -215,6 +329,7 @@ RigConfig ParseRigConfig(const std::string& yaml_text, const std::string& base_d
       r.keyframe_history = Get(n, "keyframe_history", std::max(r.keyframe_history, r.window), "reconstruct");
       r.refine = Get(n, "refine", r.refine, "reconstruct");
       r.max_buffer_frames = Get(n, "max_buffer_frames", r.max_buffer_frames, "reconstruct");
+      ParseReconstructService(n, &r, what);
     }
     cfg.Check();
     return cfg;
@@ -237,6 +352,7 @@ RigConfig LoadRigConfig(const std::string& path) {
 
 std::string RigConfigToYaml(const RigConfig& c) {
   YAML::Emitter out;
+  out.SetDoublePrecision(15);  // 0.8, not 0.80000000000000004 (15 digits: every value a person writes survives)
   out << YAML::BeginMap;
   out << YAML::Key << "rig" << YAML::Value << c.name;
   out << YAML::Key << "lcm" << YAML::Value << YAML::BeginMap << YAML::Key << "url" << YAML::Value << c.lcm.url
@@ -249,7 +365,8 @@ std::string RigConfigToYaml(const RigConfig& c) {
   out << YAML::Key << "object_tag_size" << YAML::Value << c.tags.object_tag_size << YAML::Key << "world_tag_size"
       << YAML::Value << c.tags.world_tag_size << YAML::EndMap;
   const DetectorConfig& d = c.detector;
-  out << YAML::Key << "detector" << YAML::Value << YAML::BeginMap << YAML::Key << "quad_decimate" << YAML::Value
+  out << YAML::Key << "detector" << YAML::Value << YAML::BeginMap << YAML::Key << "family" << YAML::Value
+      << d.family << YAML::Key << "quad_decimate" << YAML::Value
       << d.quad_decimate << YAML::Key << "quad_sigma" << YAML::Value << d.quad_sigma << YAML::Key << "nthreads"
       << YAML::Value << d.nthreads << YAML::Key << "refine_edges" << YAML::Value << d.refine_edges << YAML::Key
       << "decode_sharpening" << YAML::Value << d.decode_sharpening << YAML::Key << "max_hamming" << YAML::Value
@@ -269,12 +386,7 @@ std::string RigConfigToYaml(const RigConfig& c) {
     out << YAML::Key << "clock_offset_us" << YAML::Value << cam.clock_offset_us << YAML::EndMap;
   }
   out << YAML::EndSeq;
-  const ReconstructConfig& r = c.reconstruct;
-  out << YAML::Key << "reconstruct" << YAML::Value << YAML::BeginMap << YAML::Key << "window" << YAML::Value
-      << r.window << YAML::Key << "step" << YAML::Value << r.step << YAML::Key << "period_us" << YAML::Value
-      << r.period_us << YAML::Key << "sync_tolerance_us" << YAML::Value << r.sync_tolerance_us << YAML::Key
-      << "keyframe_history" << YAML::Value << r.keyframe_history << YAML::Key << "refine" << YAML::Value << r.refine
-      << YAML::Key << "max_buffer_frames" << YAML::Value << r.max_buffer_frames << YAML::EndMap;
+  EmitReconstruct(c.reconstruct, &out);
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

@@ -10,24 +10,14 @@
 #include <string>
 #include <vector>
 
+#include "config/detector_config.h"
+
 namespace rigrecon::config {
 
 struct LcmConfig {
   std::string url = "udpm://239.255.76.67:7667?ttl=1";
   std::string channel_prefix;
   std::string channel_suffix;
-};
-
-struct DetectorConfig {
-  std::string family = "tag36h11";
-  double quad_decimate = 2.0;
-  double quad_sigma = 0.0;
-  int nthreads = 1;
-  bool refine_edges = true;
-  double decode_sharpening = 0.25;
-  int max_hamming = 2;              // detections with more corrected bits are dropped (2 = libapriltag's default)
-  double min_decision_margin = 0.0; // detections with a lower margin are dropped
-  void Check() const;               // throws InputError
 };
 
 struct CameraConfig {
@@ -55,6 +45,19 @@ struct TagsConfig {
   double world_tag_size = 0;        // m, optional
 };
 
+// Real-time settings of the solvers the service runs (lib/reconstruct/real_solvers.cc reads them); YAML
+// reconstruct.solver.*. The batch tools keep the solvers' own defaults.
+struct RealtimeSolverConfig {
+  int planar_max_iterations = 10;             // Levenberg-Marquardt iterations of a window's refinement, 1..1000
+  double planar_function_tolerance = 1e-6;    // relative cost change that stops it, (0, 0.1]
+  double planar_parameter_tolerance = 1e-8;   // (0, 0.1]
+  bool refplane_check_visibility = false;     // the generic-rank pre-check (one more SVD of S)
+  std::string refplane_near_plane = "threshold";  // none | iterative | threshold | fixed_count (docs/math.md §B.5)
+  double refplane_near_plane_threshold = 0.05;// threshold mode: dis below this is excluded, [0, 1]
+  int refplane_reweight_max_iterations = 2;   // re-weighted re-solves (docs/math.md §B.6), 0..100
+  void Check() const;                         // throws InputError
+};
+
 struct ReconstructConfig {
   int window = 60;                  // F: synchronised frames per window
   int step = 10;                    // S: solve every S synchronised frames
@@ -63,7 +66,27 @@ struct ReconstructConfig {
   int keyframe_history = 600;       // synchronised frames kept for keyframe selection
   bool refine = true;
   int max_buffer_frames = 256;      // per camera ring buffer
+
+  // The service's remaining live parameters (docs/formats.md lists each with its unit and bounds).
+  double keyframe_min_coverage = 0.8;       // sliding window: keyframes' share of the newest frame's points
+  int64_t sync_max_delay_us = -1;           // µs, wait for a slow camera (< 0: sync_tolerance_us + period_us)
+  int64_t backwards_tolerance_us = 200'000; // µs, how late (out of order) a tag frame may arrive
+  double merge_max_rms_px = 5.0;            // merge gate (lib/reconstruct/merge_policy.h)
+  double merge_max_camera_rel = 0.3;
+  int merge_min_windows_for_gate = 3;
+  double reanchor_rms_ratio = 0.25;
+  double reanchor_min_rig_rms_px = 0.2;
+  int64_t refplane_period_us = 2'000'000;   // µs between reference-plane solves
+  int refplane_max_object_frames = 2;       // keyframes whose object points enter a reference-plane solve
+  int64_t status_period_us = 1'000'000;     // µs between reconstruct_status_t
+  int64_t max_trajectory_frames = 0;        // poses kept (0 = all)
+  bool warm_start = true;                   // refine windows from the rig estimate once there is one
+  bool live_async_solve = true;             // live: solve on worker threads (ingest never waits)
+  double live_refine_budget_ms = 25.0;      // live: wall-clock budget of a window's refinement (0 = none)
+  RealtimeSolverConfig solver;
+
   void Check() const;               // throws InputError
+  void CheckService() const;        // the bounds of the service parameters above (Check() calls it)
 };
 
 struct RigConfig {

@@ -70,5 +70,118 @@ TEST(RigConfig, BadInputNamesTheProblem) {
   EXPECT_THROW(LoadRigConfig("/nonexistent/rig.yaml"), InputError);
 }
 
+// Every reconstruct: key set to a non-default value reaches the effective options, and --print-config's YAML
+// (RigConfigToYaml) gives the same options back.
+constexpr const char* kEveryReconstructKey = R"(
+cameras: [{id: cam0, source: cam0}]
+tags: {object_ids: [1]}
+reconstruct:
+  window: 30
+  step: 3
+  period_us: 20000
+  sync_tolerance_us: 25000
+  keyframe_history: 300
+  refine: false
+  max_buffer_frames: 64
+  keyframe_min_coverage: 0.6
+  sync_max_delay_us: 90000
+  backwards_tolerance_us: 150000
+  merge_max_rms_px: 4.5
+  merge_max_camera_rel: 0.2
+  merge_min_windows_for_gate: 5
+  reanchor_rms_ratio: 0.3
+  reanchor_min_rig_rms_px: 0.4
+  refplane_period_us: 3000000
+  refplane_max_object_frames: 3
+  status_period_us: 500000
+  max_trajectory_frames: 10000
+  warm_start: false
+  live_async_solve: false
+  live_refine_budget_ms: 40
+  solver:
+    planar_max_iterations: 7
+    planar_function_tolerance: 1.0e-5
+    planar_parameter_tolerance: 1.0e-7
+    refplane_check_visibility: true
+    refplane_near_plane: iterative
+    refplane_near_plane_threshold: 0.1
+    refplane_reweight_max_iterations: 4
+)";
+
+void ExpectEveryReconstructKey(const ReconstructConfig& r) {
+  EXPECT_EQ(r.window, 30);
+  EXPECT_EQ(r.step, 3);
+  EXPECT_EQ(r.period_us, 20000);
+  EXPECT_EQ(r.sync_tolerance_us, 25000);
+  EXPECT_EQ(r.keyframe_history, 300);
+  EXPECT_FALSE(r.refine);
+  EXPECT_EQ(r.max_buffer_frames, 64);
+  EXPECT_EQ(r.keyframe_min_coverage, 0.6);
+  EXPECT_EQ(r.sync_max_delay_us, 90000);
+  EXPECT_EQ(r.backwards_tolerance_us, 150000);
+  EXPECT_EQ(r.merge_max_rms_px, 4.5);
+  EXPECT_EQ(r.merge_max_camera_rel, 0.2);
+  EXPECT_EQ(r.merge_min_windows_for_gate, 5);
+  EXPECT_EQ(r.reanchor_rms_ratio, 0.3);
+  EXPECT_EQ(r.reanchor_min_rig_rms_px, 0.4);
+  EXPECT_EQ(r.refplane_period_us, 3000000);
+  EXPECT_EQ(r.refplane_max_object_frames, 3);
+  EXPECT_EQ(r.status_period_us, 500000);
+  EXPECT_EQ(r.max_trajectory_frames, 10000);
+  EXPECT_FALSE(r.warm_start);
+  EXPECT_FALSE(r.live_async_solve);
+  EXPECT_EQ(r.live_refine_budget_ms, 40);
+  EXPECT_EQ(r.solver.planar_max_iterations, 7);
+  EXPECT_EQ(r.solver.planar_function_tolerance, 1e-5);
+  EXPECT_EQ(r.solver.planar_parameter_tolerance, 1e-7);
+  EXPECT_TRUE(r.solver.refplane_check_visibility);
+  EXPECT_EQ(r.solver.refplane_near_plane, "iterative");
+  EXPECT_EQ(r.solver.refplane_near_plane_threshold, 0.1);
+  EXPECT_EQ(r.solver.refplane_reweight_max_iterations, 4);
+}
+
+TEST(RigConfig, EveryReconstructKeyReachesTheEffectiveOptions) {
+  const RigConfig c = ParseRigConfig(kEveryReconstructKey, "/x");
+  ExpectEveryReconstructKey(c.reconstruct);
+  ExpectEveryReconstructKey(ParseRigConfig(RigConfigToYaml(c), "/x").reconstruct);
+}
+
+TEST(RigConfig, ReconstructDefaultsArePrinted) {
+  const RigConfig c = ParseRigConfig("cameras: [{id: cam0, source: cam0}]", "/x");
+  const ReconstructConfig d;
+  EXPECT_EQ(c.reconstruct.merge_max_rms_px, d.merge_max_rms_px);
+  const std::string yaml = RigConfigToYaml(c);
+  for (const char* key : {"merge_max_camera_rel: 0.3", "live_refine_budget_ms: 25", "refplane_near_plane: threshold",
+                          "planar_max_iterations: 10", "sync_max_delay_us: -1", "family: tag36h11"}) {
+    EXPECT_NE(yaml.find(key), std::string::npos) << key << " not in\n" << yaml;
+  }
+}
+
+TEST(RigConfig, ReconstructValuesAreBounded) {
+  ExpectError("reconstruct: {step: 200000}", "reconstruct.step must be in [1, 100000]");
+  ExpectError("reconstruct: {keyframe_min_coverage: 1.5}", "keyframe_min_coverage");
+  ExpectError("reconstruct: {sync_max_delay_us: -5}", "sync_max_delay_us");
+  ExpectError("reconstruct: {merge_max_rms_px: 0}", "merge_max_rms_px must be positive");
+  ExpectError("reconstruct: {merge_max_camera_rel: .nan}", "merge_max_camera_rel");
+  ExpectError("reconstruct: {reanchor_rms_ratio: 1}", "reanchor_rms_ratio must be in [0, 1)");
+  ExpectError("reconstruct: {refplane_max_object_frames: 61}", "refplane_max_object_frames");
+  ExpectError("reconstruct: {status_period_us: 0}", "status_period_us");
+  ExpectError("reconstruct: {live_refine_budget_ms: -1}", "live_refine_budget_ms");
+  ExpectError("reconstruct: {window: 6000, keyframe_history: 6000}", "window must be <= 5000");
+  ExpectError("reconstruct: {solver: {refplane_near_plane: sometimes}}", "refplane_near_plane must be");
+  ExpectError("reconstruct: {solver: {planar_max_iterations: 0}}", "planar_max_iterations");
+  ExpectError("reconstruct: {solver: {planar_tolerance: 1}}", "unknown key 'planar_tolerance'");
+  ExpectError("reconstruct: {merge_gate: 1}", "unknown key 'merge_gate'");
+}
+
+TEST(RigConfig, DetectorChecksAreTheDetectorsOwn) {
+  ExpectError("detector: {nthreads: 0}", "detector.nthreads must be in 1..64");
+  ExpectError("detector: {max_hamming: 4}", "detector.max_hamming must be in 0..3");
+  ExpectError("detector: {min_decision_margin: -1}", "detector.min_decision_margin");
+  ExpectError("detector: {quad_sigma: .inf}", "detector.quad_sigma must be finite");
+  // A negative quad_sigma sharpens (libapriltag), so it is accepted.
+  EXPECT_EQ(ParseRigConfig("detector: {quad_sigma: -0.8}", "/x").detector.quad_sigma, -0.8);
+}
+
 }  // namespace
 }  // namespace rigrecon::config

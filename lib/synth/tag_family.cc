@@ -28,6 +28,4 @@ cv::Mat TagFamily::BitImage(int id) const {
   return out;
 }
 
-std::vector<std::string> TagFamily::Names() { return tagfamily::Names(); }
-
 }  // namespace rigrecon::synth

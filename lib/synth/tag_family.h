@@ -1,5 +1,6 @@
-// libapriltag tag families by name, and their bit images (apriltag_to_image: one pixel per bit, the white
-// ring included; pixel-identical to the official tag PNGs).
+// The renderer's view of a libapriltag family (lib/tagfamily owns the one table of families): the family's
+// geometry and its bit images (apriltag_to_image: one pixel per bit, the white ring included; pixel-identical
+// to the official tag PNGs).
 #pragma once
 
 #include <string>
@@ -13,8 +14,7 @@ namespace rigrecon::synth {
 
 class TagFamily {
  public:
-  // tag36h11, tag25h9, tag16h5, tag36h10, tagStandard41h12, tagStandard52h13, tagCircle21h7,
-  // tagCircle49h12, tagCustom48h12. Throws InputError for other names.
+  // A family of lib/tagfamily's table (tagfamily::Names()). Throws InputError for other names.
   explicit TagFamily(const std::string& name);
   ~TagFamily();
   TagFamily(const TagFamily&) = delete;
@@ -27,8 +27,6 @@ class TagFamily {
   int num_codes() const;
   // total_width x total_width CV_8U, 0 = black, 255 = white, row 0 = top of the printed tag.
   cv::Mat BitImage(int id) const;
-
-  static std::vector<std::string> Names();
 
  private:
   tagfamily::Family family_;

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
       "Live (default): LCM in, PLANAR_MOTION / REFPLANE / RECONSTRUCT_STATUS out, until SIGINT or SIGTERM.\n"
       "Replay: --replay LOG reads an lcm-log in-process (deterministic: two runs give identical output)."};
   std::string config_path, lcm_url, replay, out_log, out_json, log_level = "info";
-  bool wall_timing = false, require_ok = false, print_lcm = false;
+  bool wall_timing = false, require_ok = false, print_lcm = false, print_config = false;
   app.add_option("--config", config_path, "rig YAML (docs/formats.md)")->required()->check(CLI::ExistingFile);
   app.add_option("--lcm-url", lcm_url, "LCM URL (default: lcm.url of the rig YAML); live mode only");
   app.add_option("--replay", replay, "read this lcm-log in-process instead of listening")->check(CLI::ExistingFile);
@@ -31,10 +31,16 @@ int main(int argc, char** argv) {
   app.add_flag("--print-lcm", print_lcm,
                "print the rig's LCM URL (url=...) and the regex of all its channels (channels=...) and exit "
                "(used by tools/rigrecon-record and tools/rigrecon-replay)");
+  app.add_flag("--print-config", print_config,
+               "print the effective rig configuration after defaults (YAML, docs/formats.md) and exit");
   CLI11_PARSE(app, argc, argv);
   try {
     rigrecon::SetLogLevel(log_level);
     const rigrecon::config::RigConfig rig = rigrecon::config::LoadRigConfig(config_path);
+    if (print_config) {
+      std::cout << rigrecon::config::RigConfigToYaml(rig);
+      return 0;
+    }
     if (print_lcm) {
       std::cout << "url=" << (lcm_url.empty() ? rig.lcm.url : lcm_url) << "\n"
                 << "channels=" << rigrecon::reconstruct::RigChannelsPattern(rig) << "\n";

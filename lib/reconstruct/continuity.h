@@ -1,6 +1,6 @@
 // Continuity of the sliding-window solutions (docs/architecture.md §1 stage 5, docs/math.md §A.9).
 //
-// Each window's planar solution is defined only up to the gauge group of MATH A.9: a world similarity that
+// Each window's planar solution is defined only up to the gauge group of docs/math.md §A.9: a world similarity that
 // keeps the axis (scale sig > 0, rotation phi about the axis, in-plane reflection eps = +-1 (the factorization
 // cannot tell the sense of rotation), in-plane shift d_P), an object-frame rotation psi about the axis and
 // in-plane shift d_S, and per camera k a shift gamma_k of its points along the axis. The cameras are static,
@@ -10,7 +10,7 @@
 //   world:  X_rig = G3 X_win + (d_P, 0),  G3 = blkdiag(M, sig),  M = sig R(phi) diag(1, eps)   (3x3, 2x2)
 //           cameras C_win = C_rig G3, b_win = b_rig + C_rig (d_P, 0) + C_rig e3 gamma_k        (C = P[:, 0:3])
 //   object: s_rig = R(psi) G3 s_win + (d_S, gamma_k)
-//   motion: angle_rig = eps angle_win - psi,  t_rig = M t_win + d_P - R(angle_rig) d_S          (MATH A.9)
+//   motion: angle_rig = eps angle_win - psi,  t_rig = M t_win + d_P - R(angle_rig) d_S          (docs/math.md §A.9)
 //
 // Estimation, all linear least squares in closed form: (1) (p, q) = sig (cos phi, sin phi) from the planar
 // columns of every common camera, Pi_win = Pi_rig M, for eps = +1 and -1, keeping the smaller residual;

@@ -1,4 +1,4 @@
-// Continuity (MATH A.9): a window solved in a random gauge is mapped back onto the rig estimate exactly, for
+// Continuity (docs/math.md §A.9): a window solved in a random gauge is mapped back onto the rig estimate exactly, for
 // both handedness signs; poses from the accumulated cameras are exact; keyframes spread wider than the last F.
 #include "reconstruct/continuity.h"
 
@@ -18,34 +18,10 @@ using testing::SceneOptions;
 using testing::SyntheticRig;
 
 // Ground truth as a rig model: the true cameras and every object point for every camera.
-RigModel TruthModel(const SyntheticRig& rig) {
-  RigModel m;
-  for (int k = 0; k < rig.options().num_cameras; ++k) {
-    PlanarCamera c;
-    c.id = rig.CameraId(k);
-    c.P = rig.P(k);
-    c.rho = rig.P(k).row(0).leftCols<3>().norm();
-    c.points = rig.object_points();
-    m.cameras[c.id] = c;
-    m.camera_weight[c.id] = 1;
-  }
-  m.windows_merged = 1;
-  return m;
-}
+RigModel TruthModel(const SyntheticRig& rig) { return testing::TruthRigModel(rig); }
 
 io::Observations WindowObservations(const SyntheticRig& rig, int64_t t0, int frames, int64_t dt) {
-  io::Observations obs;
-  for (int k = 0; k < rig.options().num_cameras; ++k) {
-    obs.cameras.push_back({rig.CameraId(k), 640, 480, std::nullopt});
-    for (int f = 0; f < frames; ++f) {
-      io::ObservationFrame of;
-      of.utime = t0 + f * dt;
-      of.camera = rig.CameraId(k);
-      for (const auto& [id, s] : rig.object_points()) of.points[id] = rig.Project(k, s, of.utime);
-      obs.frames.push_back(of);
-    }
-  }
-  return obs;
+  return testing::TruthWindowObservations(rig, t0, frames, dt);
 }
 
 TEST(Continuity, RandomGaugeWindowsAreMappedBackExactly) {

@@ -1,7 +1,6 @@
 // The real solvers behind the solvers.h seam: lib/planar (Angst & Pollefeys) and lib/refplane (Rother &
 // Carlsson). Each adapter only converts layouts; the solvers' statuses, diagnostics and timings are passed on.
-// Built with RIGRECON_HAVE_PLANAR / RIGRECON_HAVE_REFPLANE when those libraries are in the tree; without them
-// the service reports status SOLVER_UNAVAILABLE for every window instead of inventing results.
+// Their real-time settings come from the rig YAML (reconstruct.solver, config::RealtimeSolverConfig).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,21 +9,24 @@
 #include "linalg/linalg.h"
 #include "reconstruct/service.h"
 
-#if RIGRECON_HAVE_PLANAR
 #include "planar/planar_refine.h"
 #include "planar/planar_solver.h"
-#endif
-#if RIGRECON_HAVE_REFPLANE
 #include "refplane/refplane_solver.h"
-#endif
 
 namespace rigrecon::reconstruct {
 namespace {
 
-#if RIGRECON_HAVE_PLANAR
 class AngstPollefeysSolver : public PlanarSolver {
  public:
-  AngstPollefeysSolver() { options_.Check(); }
+  explicit AngstPollefeysSolver(const config::RealtimeSolverConfig& rt) {
+    options_.Check();
+    // Real-time path: the closed form (or the warm start) is close enough that LM gets near the optimum in a
+    // few steps; a relative cost change of 1e-6 (~5e-7 of the RMS) is below what the pixel noise resolves,
+    // and from a warm start that is 2-3 iterations instead of 4-5 at 1e-10.
+    refine_options_.max_iterations = rt.planar_max_iterations;
+    refine_options_.function_tolerance = rt.planar_function_tolerance;
+    refine_options_.parameter_tolerance = rt.planar_parameter_tolerance;
+  }
 
   PlanarEstimate Solve(const io::Observations& obs, const PlanarSolveOptions& solve_options) override {
     // Layout: W^k is F x 2N_k, row f = frame utimes[f], column 2n + r = image row r of point n (MATH A.0).
@@ -215,32 +217,13 @@ class AngstPollefeysSolver : public PlanarSolver {
   }
 
   planar::PlanarMotionOptions options_;
-  planar::PlanarRefineOptions refine_options_ = [] {
-    planar::PlanarRefineOptions o;
-    o.max_iterations = 10;  // real-time path: the closed form is close enough that LM gets near the optimum in a few steps
-    // Stop once an iteration changes the cost by less than 1e-6 relative (~5e-7 of the RMS): below what the
-    // pixel noise can resolve, and from a warm start that is 2-3 iterations instead of 4-5 at 1e-10.
-    o.function_tolerance = 1e-6;
-    o.parameter_tolerance = 1e-8;
-    return o;
-  }();
+  planar::PlanarRefineOptions refine_options_;
 };
-#else
-class UnavailablePlanarSolver : public PlanarSolver {
- public:
-  PlanarEstimate Solve(const io::Observations&, const PlanarSolveOptions&) override {
-    PlanarEstimate e;
-    e.status = -2;
-    e.status_name = "SOLVER_UNAVAILABLE";
-    e.message = "this build has no lib/planar";
-    return e;
-  }
-};
-#endif
 
-#if RIGRECON_HAVE_REFPLANE
 class RotherCarlssonSolver : public RefplaneSolver {
  public:
+  explicit RotherCarlssonSolver(const config::RealtimeSolverConfig& rt) : solver_(RealTimeOptions(rt)) {}
+
   RefplaneEstimate Solve(const io::Observations& obs, const std::vector<std::string>& reference) override {
     std::vector<refplane::View> views;
     for (const auto& f : obs.frames) {
@@ -269,35 +252,35 @@ class RotherCarlssonSolver : public RefplaneSolver {
   }
 
  private:
-  // Real-time settings: the service's views are the rig's few static cameras and every point it passes is
-  // seen by at least two of them, so the visibility pre-check (one more SVD of S) is skipped; near-plane points
-  // are excluded by threshold instead of the iterative search (one solve instead of up to n/2), and the
-  // reprojection re-weighting stops after 2 re-solves. Measured: the defaults made live latency p99 8.8 s.
-  static refplane::RefPlaneOptions RealTimeOptions() {
+  // Real-time settings (defaults in config::RealtimeSolverConfig): the service's views are the rig's few
+  // static cameras and every point it passes is seen by at least two of them, so the visibility pre-check (one
+  // more SVD of S) is skipped; near-plane points are excluded by threshold instead of the iterative search (one
+  // solve instead of up to n/2), and the reprojection re-weighting stops after 2 re-solves. Measured: the
+  // library defaults made live latency p99 8.8 s.
+  static refplane::RefPlaneOptions RealTimeOptions(const config::RealtimeSolverConfig& rt) {
     refplane::RefPlaneOptions o;
-    o.check_visibility = false;
-    o.near_plane = refplane::NearPlaneMode::kThreshold;
-    o.reweight_max_iterations = 2;
+    o.check_visibility = rt.refplane_check_visibility;
+    o.near_plane = NearPlaneModeOf(rt.refplane_near_plane);
+    o.near_plane_threshold = rt.refplane_near_plane_threshold;
+    o.reweight_max_iterations = rt.refplane_reweight_max_iterations;
+    o.Check();
     return o;
   }
-  refplane::RefPlaneSolver solver_{RealTimeOptions()};
+  static refplane::NearPlaneMode NearPlaneModeOf(const std::string& name) {
+    if (name == "none") return refplane::NearPlaneMode::kNone;
+    if (name == "iterative") return refplane::NearPlaneMode::kIterative;
+    if (name == "fixed_count") return refplane::NearPlaneMode::kFixedCount;
+    return refplane::NearPlaneMode::kThreshold;  // config::RealtimeSolverConfig::Check allows only these four
+  }
+  refplane::RefPlaneSolver solver_;
 };
-#endif
 
 }  // namespace
 
 SolverSet MakeSolvers(const config::RigConfig& rig) {
   SolverSet s;
-#if RIGRECON_HAVE_PLANAR
-  s.planar = std::make_unique<AngstPollefeysSolver>();
-#else
-  s.planar = std::make_unique<UnavailablePlanarSolver>();
-#endif
-#if RIGRECON_HAVE_REFPLANE
-  if (rig.tags.reference_id) s.refplane = std::make_unique<RotherCarlssonSolver>();
-#else
-  (void)rig;
-#endif
+  s.planar = std::make_unique<AngstPollefeysSolver>(rig.reconstruct.solver);
+  if (rig.tags.reference_id) s.refplane = std::make_unique<RotherCarlssonSolver>(rig.reconstruct.solver);
   return s;
 }
 

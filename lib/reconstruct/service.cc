@@ -154,7 +154,7 @@ int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolv
   BusSink sink(&bus, names, log_sink.get());
   ReconstructorOptions ropt;
   ropt.deterministic = false;
-  ropt.async_solve = true;  // solves on worker threads: ingest and the sync never wait for a solve
+  ropt.async_solve = rig.reconstruct.live_async_solve;  // worker threads: ingest and the sync never wait for a solve
   Reconstructor rec(rig, ropt, planar, refplane, &sink, [] { return NowUtime(); });
   rec.Attach(&bus);
   log->info("listening on {} for {} ({} cameras), window {} step {}", url, names.TagsPattern(), rig.cameras.size(),

@@ -3,7 +3,7 @@
 // one (the newer window supersedes it: in real time a stale window's result is worth less than a fresh one),
 // so the queue never grows and a slow solve can only delay results, never ingest.
 //
-// Results travel back through whatever the task writes (the Reconstructor's completion queue); the worker
+// Results travel back through whatever the task writes (SolveQueue, solve_queue.h); the worker
 // only runs tasks. Replay does not use it: there every solve runs inline so two replays are identical.
 #pragma once
 

@@ -8,7 +8,5 @@ if(RIGRECON_BUILD_TESTS AND RIGRECON_BUILD_TOOLS)
     COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/live_netns_test.sh" $<TARGET_FILE:reconstruct_make_scene>
             $<TARGET_FILE:rigrecon-reconstruct> "${PROJECT_SOURCE_DIR}/tools" LABELS netns TIMEOUT 120)
 endif()
-if(EXISTS "${PROJECT_SOURCE_DIR}/lib/planar/CMakeLists.txt")
-  rigrecon_add_test(reconstruct_real_solver_test SOURCES real_solver_test.cc
-    DEPS rigrecon::reconstruct_testing rigrecon::reconstruct_solvers rigrecon::planar LABELS slow)
-endif()
+rigrecon_add_test(reconstruct_real_solver_test SOURCES real_solver_test.cc
+  DEPS rigrecon::reconstruct_testing rigrecon::reconstruct_solvers rigrecon::planar LABELS slow)

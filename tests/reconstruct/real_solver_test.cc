@@ -45,14 +45,7 @@ planar::PlanarMotionSolution Truth(const testing::SyntheticRig& rig, const std::
     e.angles.push_back(rig.Angle(t));
     e.t.push_back(rig.Translation(t));
   }
-  for (int k = 0; k < rig.options().num_cameras; ++k) {
-    PlanarCamera c;
-    c.id = rig.CameraId(k);
-    c.P = rig.P(k);
-    c.rho = rig.P(k).row(0).leftCols<3>().norm();
-    c.points = rig.object_points();
-    e.cameras.push_back(c);
-  }
+  for (const auto& [id, c] : testing::TruthRigModel(rig).cameras) e.cameras.push_back(c);  // cam0, cam1, ...
   return ToSolution(e);
 }
 

@@ -278,12 +278,12 @@ PlanarEstimate OracleSolver::Solve(const io::Observations& obs, const PlanarSolv
   if (times.size() < 14) {
     e.status = 1;
     e.status_name = "TOO_FEW_FRAMES";
-    e.message = std::to_string(times.size()) + " frames; the trigonometric step needs 14 (MATH A.2)";
+    e.message = std::to_string(times.size()) + " frames; the trigonometric step needs 14 (docs/math.md §A.2)";
     return e;
   }
   e.message = "oracle";
   e.ambiguities = {"axis_translation_per_camera"};
-  // Random gauge (MATH A.9), written as the window -> rig map of continuity.h and inverted here.
+  // Random gauge (docs/math.md §A.9), written as the window -> rig map of continuity.h and inverted here.
   std::mt19937_64 rng(static_cast<uint64_t>(*times.begin()));
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   double sig = 1, phi = 0, psi = 0;
@@ -362,6 +362,52 @@ PlanarEstimate OracleSolver::Solve(const io::Observations& obs, const PlanarSolv
   e.rms_px = n > 0 ? std::sqrt(sq / n) : 0.0;
   e.rms_closed_form_px = e.rms_px;
   return e;
+}
+
+RigModel TruthRigModel(const SyntheticRig& rig) {
+  RigModel m;
+  for (int k = 0; k < rig.options().num_cameras; ++k) {
+    PlanarCamera c;
+    c.id = rig.CameraId(k);
+    c.P = rig.P(k);
+    c.rho = rig.P(k).row(0).leftCols<3>().norm();
+    c.points = rig.object_points();
+    m.cameras[c.id] = c;
+    m.camera_weight[c.id] = 1;
+  }
+  m.windows_merged = 1;
+  return m;
+}
+
+std::deque<sync::SyncedFrame> TruthSyncedFrames(const SyntheticRig& rig, int64_t t0, int count, int64_t dt) {
+  std::deque<sync::SyncedFrame> frames;
+  for (int i = 0; i < count; ++i) {
+    sync::SyncedFrame f;
+    f.utime = t0 + i * dt;
+    f.newest_exposure_utime = f.utime;
+    for (int k = 0; k < rig.options().num_cameras; ++k) {
+      sync::PointMap points;
+      for (const auto& [id, s] : rig.object_points()) points[id] = rig.Project(k, s, f.utime);
+      f.points.push_back(std::move(points));
+    }
+    frames.push_back(std::move(f));
+  }
+  return frames;
+}
+
+io::Observations TruthWindowObservations(const SyntheticRig& rig, int64_t t0, int frames, int64_t dt) {
+  io::Observations obs;
+  for (int k = 0; k < rig.options().num_cameras; ++k) {
+    obs.cameras.push_back({rig.CameraId(k), rig.options().width, rig.options().height, std::nullopt});
+    for (int f = 0; f < frames; ++f) {
+      io::ObservationFrame of;
+      of.utime = t0 + f * dt;
+      of.camera = rig.CameraId(k);
+      for (const auto& [id, s] : rig.object_points()) of.points[id] = rig.Project(k, s, of.utime);
+      obs.frames.push_back(of);
+    }
+  }
+  return obs;
 }
 
 }  // namespace rigrecon::reconstruct::testing

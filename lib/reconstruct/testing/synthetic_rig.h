@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <random>
 #include <string>
@@ -16,7 +17,10 @@
 
 #include "config/rig_config.h"
 #include "io/groundtruth.h"
+#include "io/observations.h"
+#include "reconstruct/continuity.h"
 #include "reconstruct/solvers.h"
+#include "sync/frame_synchronizer.h"
 #include "rigrecon/tag_frame_t.hpp"
 
 namespace rigrecon::reconstruct::testing {
@@ -60,7 +64,7 @@ class SyntheticRig {
   const std::vector<int64_t>& arrival() const { return arrival_; }
   std::vector<LogEvent> Events(const std::string& prefix = "", const std::string& suffix = "") const;
 
-  // Ground truth at a rig time (MATH A.0, axis e3, plane basis [e1 e2]).
+  // Ground truth at a rig time (docs/math.md §A.0, axis e3, plane basis [e1 e2]).
   double Angle(int64_t rig_utime) const;
   Eigen::Vector2d Translation(int64_t rig_utime) const;
   const Eigen::Matrix<double, 2, 4>& P(int camera) const { return P_[static_cast<std::size_t>(camera)]; }
@@ -84,6 +88,18 @@ class SyntheticRig {
   std::vector<tag_frame_t> frames_;
   std::vector<int64_t> arrival_;
 };
+
+// Ground truth as an accumulated rig estimate: the true cameras, every object point for every camera, one
+// window merged (the truth's frame is an axis frame: axis e3, plane basis [e1 e2]).
+RigModel TruthRigModel(const SyntheticRig& rig);
+
+// The synchronised frames the service would see at rig times t0 + i dt, i = 0..count-1: every camera's exact
+// (noise-free) object points, in SyncedFrame::points order cam0, cam1, ...
+std::deque<sync::SyncedFrame> TruthSyncedFrames(const SyntheticRig& rig, int64_t t0, int count, int64_t dt);
+
+// A window's exact observations (every camera, every object point) at rig times t0 + f dt, f = 0..frames-1:
+// the input the oracle solver answers exactly.
+io::Observations TruthWindowObservations(const SyntheticRig& rig, int64_t t0, int frames, int64_t dt);
 
 void WriteLog(const std::string& path, const std::vector<LogEvent>& events);  // throws on failure
 std::vector<LogEvent> ReadLog(const std::string& path);

@@ -1,0 +1,138 @@
+#include "reconstruct/messages.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rigrecon::reconstruct {
+
+double AngleSpread(const std::vector<double>& angles) {
+  if (angles.empty()) return 0;
+  double a = angles[0], lo = a, hi = a;
+  for (std::size_t f = 1; f < angles.size(); ++f) {
+    a += std::remainder(angles[f] - angles[f - 1], 2 * M_PI);
+    lo = std::min(lo, a);
+    hi = std::max(hi, a);
+  }
+  return hi - lo;
+}
+
+planar_motion_t PlanarMotionMessage(const PlanarEstimate& e, const std::vector<PlanarCamera>& cameras,
+                                    const PlanarMessageInfo& info) {
+  planar_motion_t m{};
+  m.utime = info.utime;
+  m.seq = info.seq;
+  m.status = e.status;
+  m.status_name = e.status_name;
+  m.message = e.message;
+  for (const auto& a : e.ambiguities) m.ambiguities += (m.ambiguities.empty() ? "" : ",") + a;
+  if (e.angles.size() == e.utimes.size() && e.t.size() == e.utimes.size()) {
+    for (std::size_t f = 0; f < e.utimes.size(); ++f) {
+      m.frame_utimes.push_back(e.utimes[f]);
+      m.angle.push_back(e.angles[f]);
+      m.t.push_back({e.t[f].x(), e.t[f].y()});
+    }
+  }
+  m.num_frames = static_cast<int32_t>(m.frame_utimes.size());
+  for (int i = 0; i < 3; ++i) {
+    m.axis[i] = e.axis(i);
+    for (int j = 0; j < 2; ++j) m.plane_basis[i][j] = e.plane_basis(i, j);
+  }
+  for (const PlanarCamera& c : cameras) {
+    affine_camera_t a{};
+    a.utime = m.utime;
+    a.seq = m.seq;
+    a.camera_id = c.id;
+    for (int i = 0; i < 2; ++i) {
+      for (int j = 0; j < 4; ++j) a.P[i][j] = c.P(i, j);
+    }
+    a.rho = c.rho;
+    for (const auto& [id, s] : c.points) {
+      a.point_ids.push_back(id);
+      a.points.push_back({s.x(), s.y(), s.z()});
+    }
+    a.num_points = static_cast<int32_t>(a.point_ids.size());
+    m.cameras.push_back(std::move(a));
+  }
+  m.num_cameras = static_cast<int32_t>(m.cameras.size());
+  m.rms_px = e.rms_px;
+  m.rms_closed_form_px = e.rms_closed_form_px;
+  m.singular_values = e.singular_values;
+  m.num_singular_values = static_cast<int32_t>(m.singular_values.size());
+  m.trig_conditioning = e.trig_conditioning;
+  m.angle_spread = AngleSpread(e.angles);
+  m.solve_time_ms = info.solve_ms;
+  m.latency_ms = info.latency_ms;
+  return m;
+}
+
+refplane_t RefplaneMessage(const RefplaneEstimate& r, int64_t utime, int64_t seq, bool zero_times) {
+  refplane_t msg{};
+  msg.utime = utime;
+  msg.seq = seq;
+  msg.status = r.status;
+  msg.status_name = r.status_name;
+  msg.message = r.message;
+  msg.frame_kind = r.frame_kind;
+  for (const auto& [id, x] : r.points) {
+    msg.point_ids.push_back(id);
+    msg.points.push_back({x.x(), x.y(), x.z()});
+  }
+  msg.num_points = static_cast<int32_t>(msg.point_ids.size());
+  for (const RefplaneView& v : r.views) {
+    refplane_view_t rv{};
+    rv.utime = v.utime;
+    rv.seq = msg.seq;
+    rv.camera_id = v.camera;
+    for (int i = 0; i < 3; ++i) rv.center[i] = v.center(i);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 4; ++j) rv.P[i][j] = v.P(i, j);
+    }
+    msg.views.push_back(rv);
+  }
+  msg.num_views = static_cast<int32_t>(msg.views.size());
+  msg.singular_value_ratio = r.singular_value_ratio;
+  msg.rms_px = r.rms_px;
+  msg.excluded_ids = r.excluded_points;
+  msg.num_excluded = static_cast<int32_t>(msg.excluded_ids.size());
+  msg.solve_time_ms = zero_times ? 0.0 : r.solve_time_ms;
+  return msg;
+}
+
+reconstruct_status_t StatusMessage(const StatusReport& r) {
+  reconstruct_status_t s{};
+  s.utime = r.utime;
+  s.seq = r.seq;
+  s.state = r.state;
+  s.camera_ids = r.camera_ids;
+  s.num_cameras = static_cast<int32_t>(r.camera_ids.size());
+  s.frames_accepted = r.frames_accepted;
+  s.last_frame_utime = r.last_frame_utime;
+  s.accepted = 0;
+  for (int64_t a : r.frames_accepted) s.accepted += a;
+  for (const auto& [name, count] : r.rejects) {
+    s.reject_reasons.push_back(name);
+    s.reject_counts.push_back(count);
+  }
+  if (r.sync_too_late > 0) {
+    s.reject_reasons.push_back("sync_too_late");
+    s.reject_counts.push_back(r.sync_too_late);
+  }
+  if (r.sync_duplicates > 0) {
+    s.reject_reasons.push_back("sync_duplicate");
+    s.reject_counts.push_back(r.sync_duplicates);
+  }
+  s.num_reject_reasons = static_cast<int32_t>(s.reject_reasons.size());
+  s.window_fill = r.window_fill;
+  s.window_size = r.window_size;
+  s.windows_solved = r.windows_ok;
+  s.windows_failed = r.windows - r.windows_ok;
+  s.last_planar_status = r.last_planar_status;
+  s.last_refplane_status = r.last_refplane_status;
+  s.solve_ms_p50 = static_cast<float>(r.solve_ms_p50);
+  s.solve_ms_p99 = static_cast<float>(r.solve_ms_p99);
+  s.latency_ms_p50 = static_cast<float>(r.latency_ms_p50);
+  s.latency_ms_p99 = static_cast<float>(r.latency_ms_p99);
+  return s;
+}
+
+}  // namespace rigrecon::reconstruct

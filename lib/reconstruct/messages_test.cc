@@ -1,0 +1,128 @@
+// messages.h: every field of the three messages from known values; the angle spread unwraps across +-pi.
+#include "reconstruct/messages.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+namespace rigrecon::reconstruct {
+namespace {
+
+TEST(Messages, AngleSpreadUnwraps) {
+  EXPECT_EQ(AngleSpread({}), 0.0);
+  EXPECT_EQ(AngleSpread({1.0}), 0.0);
+  EXPECT_NEAR(AngleSpread({0.1, 0.3, 0.2}), 0.2, 1e-15);
+  EXPECT_NEAR(AngleSpread({3.1, -3.1}), 2 * M_PI - 6.2, 1e-12);  // across +-pi: 0.083, not 6.2
+  EXPECT_NEAR(AngleSpread({0, 2, 4, 6}), 6.0, 1e-12);            // more than pi in steps < pi
+}
+
+PlanarEstimate Estimate() {
+  PlanarEstimate e;
+  e.status = 0;
+  e.status_name = "OK";
+  e.message = "m";
+  e.ambiguities = {"axis_translation_per_camera", "point_heights_unobservable:cam1"};
+  e.axis = Eigen::Vector3d(0, 0, 1);
+  e.utimes = {10, 20};
+  e.angles = {0.0, 0.5};
+  e.t = {Eigen::Vector2d(1, 2), Eigen::Vector2d(3, 4)};
+  e.rms_px = 0.7;
+  e.rms_closed_form_px = 0.9;
+  e.singular_values = {5, 4, 3};
+  e.trig_conditioning = 0.2;
+  PlanarCamera c;
+  c.id = "own";
+  e.cameras = {c};
+  return e;
+}
+
+TEST(Messages, PlanarMotion) {
+  PlanarCamera rig_cam;
+  rig_cam.id = "cam0";
+  rig_cam.P(0, 3) = 7;
+  rig_cam.rho = 2;
+  rig_cam.points["1:0"] = Eigen::Vector3d(1, 2, 3);
+  const planar_motion_t m = PlanarMotionMessage(Estimate(), {rig_cam}, {99, 5, 12.5, 3.5});
+  EXPECT_EQ(m.utime, 99);
+  EXPECT_EQ(m.seq, 5);
+  EXPECT_EQ(m.status_name, "OK");
+  EXPECT_EQ(m.ambiguities, "axis_translation_per_camera,point_heights_unobservable:cam1");
+  ASSERT_EQ(m.num_frames, 2);
+  EXPECT_EQ(m.frame_utimes[1], 20);
+  EXPECT_EQ(m.angle[1], 0.5);
+  EXPECT_EQ(m.t[1][1], 4);
+  EXPECT_EQ(m.axis[2], 1);
+  EXPECT_EQ(m.plane_basis[1][1], 1);
+  ASSERT_EQ(m.num_cameras, 1);  // the cameras passed, not the window's own
+  EXPECT_EQ(m.cameras[0].camera_id, "cam0");
+  EXPECT_EQ(m.cameras[0].seq, 5);
+  EXPECT_EQ(m.cameras[0].P[0][3], 7);
+  EXPECT_EQ(m.cameras[0].num_points, 1);
+  EXPECT_EQ(m.cameras[0].points[0][2], 3);
+  EXPECT_EQ(m.rms_px, 0.7);
+  EXPECT_EQ(m.rms_closed_form_px, 0.9);
+  EXPECT_EQ(m.num_singular_values, 3);
+  EXPECT_NEAR(m.angle_spread, 0.5, 1e-15);
+  EXPECT_EQ(m.latency_ms, 12.5);
+  EXPECT_EQ(m.solve_time_ms, 3.5);
+  PlanarEstimate bad = Estimate();
+  bad.t.pop_back();  // inconsistent lengths: no frames published
+  EXPECT_EQ(PlanarMotionMessage(bad, {}, {}).num_frames, 0);
+}
+
+TEST(Messages, Refplane) {
+  RefplaneEstimate r;
+  r.status = 6;
+  r.status_name = "ILL_CONDITIONED";
+  r.points["10:0"] = Eigen::Vector3d(1, 2, 3);
+  r.views.push_back({"cam0", 77, Eigen::Vector3d(4, 5, 6), Eigen::Matrix<double, 3, 4>::Identity()});
+  r.excluded_points = {"10:1"};
+  r.singular_value_ratio = 2.5;
+  r.solve_time_ms = 9;
+  const refplane_t m = RefplaneMessage(r, 123, 4, false);
+  EXPECT_EQ(m.utime, 123);
+  EXPECT_EQ(m.status, 6);
+  EXPECT_EQ(m.status_name, "ILL_CONDITIONED");
+  ASSERT_EQ(m.num_points, 1);
+  EXPECT_EQ(m.points[0][1], 2);
+  ASSERT_EQ(m.num_views, 1);
+  EXPECT_EQ(m.views[0].seq, 4);
+  EXPECT_EQ(m.views[0].center[2], 6);
+  EXPECT_EQ(m.views[0].P[2][2], 1);
+  EXPECT_EQ(m.num_excluded, 1);
+  EXPECT_EQ(m.singular_value_ratio, 2.5);
+  EXPECT_EQ(m.solve_time_ms, 9);
+  EXPECT_EQ(RefplaneMessage(r, 123, 4, true).solve_time_ms, 0);
+}
+
+TEST(Messages, Status) {
+  StatusReport r;
+  r.utime = 5;
+  r.seq = 2;
+  r.state = "running";
+  r.camera_ids = {"a", "b"};
+  r.frames_accepted = {10, 20};
+  r.last_frame_utime = {1, 2};
+  r.rejects = {{"unknown_camera", 3}};
+  r.sync_too_late = 4;
+  r.window_fill = 7;
+  r.window_size = 60;
+  r.windows = 9;
+  r.windows_ok = 6;
+  r.last_planar_status = "OK";
+  r.latency_ms_p99 = 40;
+  const reconstruct_status_t s = StatusMessage(r);
+  EXPECT_EQ(s.num_cameras, 2);
+  EXPECT_EQ(s.accepted, 30);
+  ASSERT_EQ(s.num_reject_reasons, 2);  // no duplicates: no sync_duplicate entry
+  EXPECT_EQ(s.reject_reasons[1], "sync_too_late");
+  EXPECT_EQ(s.reject_counts[1], 4);
+  EXPECT_EQ(s.windows_solved, 6);
+  EXPECT_EQ(s.windows_failed, 3);
+  EXPECT_EQ(s.window_fill, 7);
+  EXPECT_EQ(s.last_planar_status, "OK");
+  EXPECT_EQ(s.latency_ms_p99, 40.0f);
+}
+
+}  // namespace
+}  // namespace rigrecon::reconstruct

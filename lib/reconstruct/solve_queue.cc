@@ -1,0 +1,82 @@
+#include "reconstruct/solve_queue.h"
+
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
+#include <string>
+
+#include "common/check.h"
+
+namespace rigrecon::reconstruct {
+
+SolveQueue::SolveQueue(bool async) : async_(async) {
+  if (!async_) return;
+  fd_ = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  if (fd_ < 0) throw InputError(std::string("reconstruct: eventfd: ") + std::strerror(errno));
+  workers_[static_cast<int>(Lane::kRefplane)] = std::make_unique<SolveWorker>("rr-refplane");
+  workers_[static_cast<int>(Lane::kPlanar)] = std::make_unique<SolveWorker>("rr-planar");
+}
+
+SolveQueue::~SolveQueue() {
+  for (auto& w : workers_) {
+    if (w) w->Stop();
+  }
+  if (fd_ >= 0) close(fd_);
+}
+
+bool SolveQueue::Submit(Lane lane, std::function<void()> work, std::function<void()> complete) {
+  if (!async_) {
+    work();
+    complete();
+    return false;
+  }
+  const auto l = static_cast<std::size_t>(lane);
+  return workers_[l]->Post([this, l, work = std::move(work), complete = std::move(complete)]() mutable {
+    work();
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      done_[l].push_back(std::move(complete));
+    }
+    const uint64_t one = 1;
+    [[maybe_unused]] const ssize_t n = write(fd_, &one, sizeof one);
+  });
+}
+
+bool SolveQueue::Busy(Lane lane) const {
+  return async_ && !workers_[static_cast<std::size_t>(lane)]->Idle();
+}
+
+void SolveQueue::Poll() {
+  if (fd_ < 0) return;
+  uint64_t count = 0;
+  [[maybe_unused]] const ssize_t n = read(fd_, &count, sizeof count);  // non-blocking: resets the counter
+  std::array<std::vector<std::function<void()>>, 2> done;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (std::size_t l = 0; l < done.size(); ++l) done[l].swap(done_[l]);
+  }
+  for (auto& lane : done) {
+    for (auto& complete : lane) complete();
+  }
+}
+
+void SolveQueue::WaitIdle() {
+  if (!async_) return;
+  for (auto& w : workers_) w->WaitIdle();
+  Poll();
+}
+
+void SolveQueue::StopAsync(bool finish_waiting) {
+  if (!async_) return;
+  if (finish_waiting) {
+    for (auto& w : workers_) w->WaitIdle();
+  }
+  for (auto& w : workers_) w->Stop();
+  Poll();
+  async_ = false;
+}
+
+}  // namespace rigrecon::reconstruct

@@ -1,0 +1,130 @@
+#include "reconstruct/solver_inputs.h"
+
+#include <algorithm>
+#include <iterator>
+
+namespace rigrecon::reconstruct {
+namespace {
+
+io::CameraInfo CameraInfoOf(const std::string& id, const WindowContext& context) {
+  io::CameraInfo info;
+  info.id = id;
+  auto size = context.image_size.find(id);
+  if (size != context.image_size.end()) std::tie(info.width, info.height) = size->second;
+  return info;
+}
+
+const sync::SyncedFrame& At(const std::deque<sync::SyncedFrame>& history, int i) {
+  return history[static_cast<std::size_t>(i)];
+}
+
+}  // namespace
+
+int TagOf(const std::string& point_id) {
+  const auto colon = point_id.find(':');
+  try {
+    return std::stoi(point_id.substr(0, colon));
+  } catch (...) {
+    return -1;
+  }
+}
+
+PlanarInput PlanarObservations(const std::deque<sync::SyncedFrame>& history, const std::vector<int>& keyframes,
+                               const WindowContext& context) {
+  PlanarInput in;
+  for (std::size_t k = 0; k < context.camera_ids.size(); ++k) {
+    // The object points this camera sees in every keyframe.
+    std::optional<std::set<std::string>> common;
+    for (int i : keyframes) {
+      std::set<std::string> ids;
+      for (const auto& [id, x] : At(history, i).points[k]) {
+        if (context.object_tags.count(TagOf(id))) ids.insert(id);
+      }
+      if (!common) {
+        common = std::move(ids);
+      } else {
+        std::set<std::string> both;
+        std::set_intersection(common->begin(), common->end(), ids.begin(), ids.end(), std::inserter(both, both.end()));
+        common = std::move(both);
+      }
+      if (common->empty()) break;
+    }
+    if (!common || common->empty()) {
+      in.missing.push_back(context.camera_ids[k]);
+      continue;
+    }
+    in.obs.cameras.push_back(CameraInfoOf(context.camera_ids[k], context));
+    for (int i : keyframes) {
+      const sync::SyncedFrame& f = At(history, i);
+      io::ObservationFrame of;
+      of.utime = f.utime;
+      of.camera = context.camera_ids[k];
+      for (const std::string& id : *common) of.points[id] = f.points[k].at(id);
+      in.obs.frames.push_back(std::move(of));
+    }
+  }
+  for (int i : keyframes) in.key_utimes.push_back(At(history, i).utime);
+  return in;
+}
+
+std::optional<PlanarEstimate> WarmStartFromRig(const RigModel& rig, const std::deque<sync::SyncedFrame>& history,
+                                               const std::vector<int>& keyframes, const WindowContext& context) {
+  if (rig.empty()) return std::nullopt;
+  PlanarEstimate init;
+  init.axis = Eigen::Vector3d::UnitZ();  // the rig frame is an axis frame (continuity.h)
+  for (int i : keyframes) {
+    const sync::SyncedFrame& f = At(history, i);
+    // From the current rig estimate (the trajectory's poses were computed with the estimate of their time).
+    const std::optional<FramePose> pose = PoseFromCameras(rig, context.camera_ids, f.points, f.utime);
+    if (!pose) return std::nullopt;
+    init.utimes.push_back(f.utime);
+    init.angles.push_back(pose->angle);
+    init.t.push_back(pose->t);
+  }
+  for (const auto& [id, c] : rig.cameras) init.cameras.push_back(c);
+  return init;
+}
+
+RefplaneInput RefplaneObservations(const std::deque<sync::SyncedFrame>& history, const std::vector<int>& keyframes,
+                                   const WindowContext& context, int reference_tag, int max_object_frames) {
+  RefplaneInput in;
+  for (int c = 0; c < 4; ++c) in.reference.push_back(sync::PointId(reference_tag, c));
+  // Object points at a few keyframes spread over the window (distinct 3-D points "<id>@<utime>").
+  std::vector<int> object_frames;
+  const int n = static_cast<int>(keyframes.size());
+  const int m = std::min(n, max_object_frames);
+  for (int j = 0; j < m; ++j) {
+    object_frames.push_back(keyframes[static_cast<std::size_t>(m == 1 ? n - 1 : j * (n - 1) / (m - 1))]);
+  }
+  for (std::size_t k = 0; k < context.camera_ids.size(); ++k) {
+    // Static tags: mean over the keyframes that see them.
+    std::map<std::string, std::pair<Eigen::Vector2d, int>> sum;
+    for (int i : keyframes) {
+      for (const auto& [id, x] : At(history, i).points[k]) {
+        if (!context.static_tags.count(TagOf(id))) continue;
+        auto& s = sum[id];
+        if (s.second == 0) s.first.setZero();
+        s.first += x;
+        ++s.second;
+      }
+    }
+    io::ObservationFrame view;
+    view.camera = context.camera_ids[k];
+    view.utime = history.back().utime;
+    for (const auto& [id, s] : sum) view.points[id] = s.first / s.second;
+    bool has_reference = true;
+    for (const auto& r : in.reference) has_reference = has_reference && view.points.count(r);
+    if (!has_reference) continue;
+    for (int i : object_frames) {
+      const sync::SyncedFrame& f = At(history, i);
+      for (const auto& [id, x] : f.points[k]) {
+        if (context.object_tags.count(TagOf(id))) view.points[id + "@" + std::to_string(f.utime)] = x;
+      }
+    }
+    in.obs.cameras.push_back(CameraInfoOf(view.camera, context));
+    in.obs.frames.push_back(std::move(view));
+  }
+  return in;
+}
+
+}  // namespace rigrecon::reconstruct

@@ -1,0 +1,58 @@
+// What the service hands the two solvers for one window (docs/architecture.md §1, stage 4), built from the
+// sliding window's history: the planar solver's observations (object tags only, per camera only the points
+// seen in every keyframe), its warm start from the accumulated rig estimate, and the reference-plane solver's
+// views (static tags averaged over the keyframes, object points of a few keyframes as distinct 3-D points).
+// Pure functions of their arguments (tested in solver_inputs_test.cc).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "io/observations.h"
+#include "reconstruct/continuity.h"
+#include "reconstruct/solvers.h"
+#include "sync/frame_synchronizer.h"
+
+namespace rigrecon::reconstruct {
+
+// Which tags play which role (rig YAML tags:), and the newest image size per camera.
+struct WindowContext {
+  std::vector<std::string> camera_ids;                     // SyncedFrame::points order
+  std::set<int> object_tags;                               // planar solver
+  std::set<int> static_tags;                               // world and reference tags: reference-plane solver
+  std::map<std::string, std::pair<int, int>> image_size;   // camera -> (width, height), px
+};
+
+// The tag id of a point id "<tag>:<k>" (-1 if it has none).
+int TagOf(const std::string& point_id);
+
+struct PlanarInput {
+  io::Observations obs;              // one frame per (keyframe, camera), utime = the keyframe's grid time
+  std::vector<int64_t> key_utimes;   // µs, rig clock, the keyframes' grid times
+  std::vector<std::string> missing;  // cameras without an object point seen in every keyframe
+};
+// `keyframes`: indices into `history`, ascending.
+PlanarInput PlanarObservations(const std::deque<sync::SyncedFrame>& history, const std::vector<int>& keyframes,
+                               const WindowContext& context);
+
+// PlanarSolveOptions::initial from the rig estimate: its cameras and a pose per keyframe from them
+// (PoseFromCameras). nullopt when the rig is empty or some keyframe has no pose.
+std::optional<PlanarEstimate> WarmStartFromRig(const RigModel& rig, const std::deque<sync::SyncedFrame>& history,
+                                               const std::vector<int>& keyframes, const WindowContext& context);
+
+struct RefplaneInput {
+  io::Observations obs;                // one view per camera that sees the whole reference tag
+  std::vector<std::string> reference;  // the reference tag's 4 corner ids
+};
+// Static tags: mean over the keyframes that see them; object points of at most `max_object_frames` keyframes
+// spread over the window, named "<id>@<utime>" (distinct 3-D points). View utime = the newest frame's.
+RefplaneInput RefplaneObservations(const std::deque<sync::SyncedFrame>& history, const std::vector<int>& keyframes,
+                                   const WindowContext& context, int reference_tag, int max_object_frames);
+
+}  // namespace rigrecon::reconstruct

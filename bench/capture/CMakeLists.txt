@@ -1,7 +1,7 @@
 if(RIGRECON_BUILD_TESTS)
   rigrecon_add_benchmark(capture_bench SOURCES capture_bench.cc DEPS rigrecon::capture rigrecon_capture_test_support)
   # Not a Google Benchmark: a load probe of the real daemon on the fake V4L2 device (prints its figures).
-  if(TARGET capture_bench)
+  if(RIGRECON_BUILD_BENCHMARKS)
     add_executable(capture_load capture_load.cc)
     target_link_libraries(capture_load PRIVATE rigrecon::build_options rigrecon_capture_test_support rigrecon::lcmtypes)
     set_target_properties(capture_load PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bench")

@@ -12,6 +12,4 @@ target_link_libraries(rigrecon_capture_test_support PUBLIC rigrecon::build_optio
 rigrecon_add_test(capture_daemon_test SOURCES capture_daemon_test.cc
   DEPS rigrecon::capture rigrecon_capture_test_support)
 rigrecon_add_test(capture_cli_test SOURCES capture_cli_test.cc DEPS rigrecon_capture_test_support)
-if(TARGET capture_cli_test)
-  add_dependencies(capture_cli_test rigrecon-capture)
-endif()
+add_dependencies(capture_cli_test rigrecon-capture)

@@ -5,21 +5,13 @@
 #include <CLI/CLI.hpp>
 
 #include "common/cli_main.h"
-#if RIGRECON_HAVE_PLANAR_CLI
 #include "planar/planar_cli.h"
-#endif
-#if RIGRECON_HAVE_REFPLANE_CLI
 #include "refplane/refplane_cli.h"
-#endif
 
 int main(int argc, char** argv) {
   CLI::App app{"rigrecon-eval: score a result against ground truth after the gauge alignment of docs/math.md §A.9 / B.9"};
   app.require_subcommand(1);
-#if RIGRECON_HAVE_PLANAR_CLI
   rigrecon::planar::RegisterEvalCommand(app);
-#endif
-#if RIGRECON_HAVE_REFPLANE_CLI
   rigrecon::refplane::RegisterEvalCommand(app);
-#endif
   return rigrecon::RunCliApp(app, argc, argv, "rigrecon-eval");
 }

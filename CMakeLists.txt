@@ -49,3 +49,11 @@ foreach(group lib services tools tests bench)
     endif()
   endforeach()
 endforeach()
+
+# What tools/demo runs, and only that: `cmake --build build --target demo_programs` builds no test and no
+# benchmark (tools/test builds those).
+if(RIGRECON_BUILD_TOOLS)
+  add_custom_target(demo_programs)
+  add_dependencies(demo_programs rigrecon-synth rigrecon-capture rigrecon-reconstruct rigrecon-logstat rigrecon-eval
+                   rigrecon-plot)
+endif()

@@ -12,8 +12,8 @@
 #include <Eigen/Dense>
 #include <benchmark/benchmark.h>
 
-#include "planar/planar_eval.h"
-#include "planar/planar_refine.h"
+#include "planar/planar_alignment.h"
+#include "planar/planar_refinement.h"
 #include "planar/planar_scene.h"
 #include "planar/planar_solver.h"
 
@@ -39,7 +39,7 @@ void BM_ClosedFormSolve(benchmark::State& state) {
     SolvePlanarMotion(scene.problem, options, &sol, &sum);
     benchmark::DoNotOptimize(sol.angle.data());
   }
-  if (!sum.IsOk()) state.SkipWithError(sum.message.c_str());
+  if (!sum.ok()) state.SkipWithError(sum.message.c_str());
   state.counters["rms_px"] = sum.rms_px;
   state.counters["iters"] = sum.subspace_iterations;
 }
@@ -54,7 +54,7 @@ void BM_ClosedFormSolveFullSvd(benchmark::State& state) {
     SolvePlanarMotion(scene.problem, options, &sol, &sum);
     benchmark::DoNotOptimize(sol.angle.data());
   }
-  if (!sum.IsOk()) state.SkipWithError(sum.message.c_str());
+  if (!sum.ok()) state.SkipWithError(sum.message.c_str());
 }
 
 void BM_ThinBdcsvdOfW(benchmark::State& state) {

@@ -1,12 +1,13 @@
 # Planar-motion solver (Angst & Pollefeys, ECCV 2010; docs/math.md §A), its scene generator, scoring and refinement.
 rigrecon_add_library(planar
-  SOURCES planar_solver.cc planar_scene.cc planar_eval.cc planar_refine.cc planar_result_io.cc
+  SOURCES planar_solver.cc planar_pipeline.cc planar_scene.cc planar_alignment.cc planar_refinement.cc
+          planar_result_io.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg Ceres::ceres)
 
 rigrecon_add_test(planar_solver_test SOURCES planar_solver_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_degenerate_test SOURCES planar_degenerate_test.cc DEPS rigrecon::planar)
-rigrecon_add_test(planar_refine_test SOURCES planar_refine_test.cc DEPS rigrecon::planar Ceres::ceres)
+rigrecon_add_test(planar_refinement_test SOURCES planar_refinement_test.cc DEPS rigrecon::planar Ceres::ceres)
 
 # Result JSON and the batch-tool subcommands.
 rigrecon_add_library(planar_cli
@@ -19,4 +20,4 @@ if(RIGRECON_BUILD_TOOLS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/planar_batch_test.sh ${PROJECT_BINARY_DIR}/bin
     LABELS e2e)
 endif()
-rigrecon_add_test(planar_align_test SOURCES planar_align_test.cc DEPS rigrecon::planar)
+rigrecon_add_test(planar_alignment_test SOURCES planar_alignment_test.cc DEPS rigrecon::planar)

@@ -5,7 +5,7 @@
 
 #include "common/check.h"
 #include "io/json_util.h"
-#include "planar/planar_eval.h"
+#include "planar/planar_alignment.h"
 #include "planar/planar_result_io.h"
 
 namespace rigrecon::planar {
@@ -13,35 +13,31 @@ namespace rigrecon::planar {
 int RunSolveCommand(const std::string& in, const std::string& out, bool refine, double noise_sigma, bool use_up) {
   const io::Observations obs = io::ReadObservations(in);
   std::vector<std::string> dropped, detail;
-  const PlanarMotionProblem problem = BuildPlanarProblem(obs, &dropped, &detail);
+  const PlanarMotionProblem problem = BuildPlanarProblemOrThrow(obs, &dropped, &detail);
   for (const auto& d : detail) std::fprintf(stderr, "rigrecon-solve planar: dropped %s (missing from a frame)\n", d.c_str());
-  PlanarMotionOptions options;
-  options.pixel_noise_sigma = noise_sigma;
-  options.resolve_axis_sign = use_up;
+  PlanarPipelineOptions options;
+  options.motion.pixel_noise_sigma = noise_sigma;
+  options.motion.resolve_axis_sign = use_up;
+  options.refine = refine;
   options.Check();
-  PlanarMotionSolution solution;
-  PlanarMotionSummary summary;
-  SolvePlanarMotion(problem, options, &solution, &summary);
-  PlanarRefineSummary rs;
-  const bool refined = refine && summary.has_solution && RefinePlanarMotion(problem, {}, &solution, &rs);
-  if (refine && summary.has_solution && !refined)
-    std::fprintf(stderr, "rigrecon-solve planar: refinement failed: %s\n", rs.message.c_str());
-  PlanarResult result = MakePlanarResult(solution, summary, refined ? &rs : nullptr, options);
+  PlanarResult result = SolvePlanarWindow(problem, options);
+  if (result.refinement && !result.refinement->success)
+    std::fprintf(stderr, "rigrecon-solve planar: refinement failed: %s\n", result.refinement->message.c_str());
   result.dropped_points = dropped;
   WritePlanarResult(result, out);
   std::printf("planar: status %s, F=%d K=%d N=%d, RMS %.4g px (closed form %.4g px), trig s14/s1 %.3g, %.3f ms%s%s\n",
-              result.status.c_str(), summary.num_frames, summary.num_cameras, summary.num_points, result.rms_px,
-              result.rms_closed_form_px, summary.trig_conditioning, result.solve_time_ms,
-              result.message.empty() ? "" : "\n  ", result.message.c_str());
-  return result.status == "OK" ? 0 : 1;
+              StatusName(result.status), result.closed_form.num_frames, result.closed_form.num_cameras,
+              result.closed_form.num_points, result.rms_px, result.rms_closed_form_px, result.trig_conditioning,
+              result.solve_time_ms, result.message.empty() ? "" : "\n  ", result.message.c_str());
+  return result.ok() ? 0 : 1;
 }
 
 int RunEvalCommand(const std::string& result_path, const std::string& truth_path, const std::string& json_out) {
   const PlanarResult result = ReadPlanarResult(result_path);
   const io::GroundTruth gt = io::ReadGroundTruth(truth_path);
   const PlanarMotionSolution truth = TruthToSolution(gt);
-  if (result.status != "OK")
-    std::printf("planar eval: result status %s: %s\n", result.status.c_str(), result.message.c_str());
+  if (!result.ok())
+    std::printf("planar eval: result status %s: %s\n", StatusName(result.status), result.message.c_str());
   const PlanarErrors e = EvaluatePlanarSolution(result.solution, truth);
   if (!e.valid) throw InputError("cannot score " + result_path + " against " + truth_path + ": " + e.message);
   std::printf("planar eval (MATH A.9 alignment, eps %+d, scale %.6g): %d frames, %d points, %d cameras\n", e.eps,
@@ -54,7 +50,7 @@ int RunEvalCommand(const std::string& result_path, const std::string& truth_path
   if (!json_out.empty()) {
     io::Json j;
     j["format"] = "rigrecon.planar_eval/1";
-    j["result_status"] = result.status;
+    j["result_status"] = StatusName(result.status);
     j["eps"] = e.eps;
     j["scale"] = e.scale;
     j["angle_max_rad"] = e.angle_max_rad;

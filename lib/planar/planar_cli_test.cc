@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "common/check.h"
-#include "planar/planar_eval.h"
+#include "planar/planar_alignment.h"
 #include "planar/planar_result_io.h"
 #include "planar/planar_scene.h"
 
@@ -24,22 +24,26 @@ TEST(PlanarResultIo, RoundTrip) {
   o.num_cameras = 2;
   o.num_points_per_camera = 4;
   const PlanarScene scene = MakePlanarScene(o);
-  PlanarMotionSolution sol;
-  PlanarMotionSummary sum;
-  ASSERT_TRUE(SolvePlanarMotion(scene.problem, {}, &sol, &sum));
-  PlanarResult r = MakePlanarResult(sol, sum, nullptr, {});
+  PlanarResult r = SolvePlanarWindow(scene.problem, {});
+  ASSERT_TRUE(r.ok()) << r.BriefReport();
   r.dropped_points = {"7:c"};
+  r.ambiguities.push_back({PlanarAmbiguity::kPointHeightsUnobservable, "cam1"});
   const PlanarResult back = ParsePlanarResult(PlanarResultToJson(r));
-  EXPECT_EQ(back.status, "OK");
-  EXPECT_EQ(back.ambiguities, r.ambiguities);
+  EXPECT_EQ(back.status, PlanarMotionStatus::kOk);
+  EXPECT_EQ(back.AmbiguityStrings(), r.AmbiguityStrings());
+  EXPECT_EQ(back.AmbiguityStrings().back(), "point_heights_unobservable:cam1");
   EXPECT_EQ(back.dropped_points, r.dropped_points);
-  EXPECT_EQ(back.solution.utimes, sol.utimes);
-  EXPECT_EQ(back.singular_values.size(), sum.singular_values.size());
+  EXPECT_EQ(back.solution.utimes, r.solution.utimes);
+  EXPECT_EQ(back.singular_values, r.singular_values);
+  EXPECT_EQ(PlanarResultToJson(back), PlanarResultToJson(r));  // nothing lost in the file
   const PlanarErrors e = EvaluatePlanarSolution(back.solution, scene.truth);
   EXPECT_LE(e.angle_max_rad, 1e-9);
   EXPECT_LE(e.points_rel, 1e-9);
   EXPECT_THROW(ParsePlanarResult("{\"format\": \"rigrecon.planar_result/2\"}"), InputError);
   EXPECT_THROW(ParsePlanarResult("{\"format\": \"rigrecon.planar_result/1\", \"status\": \"OK\"}"), InputError);
+  std::string unknown = PlanarResultToJson(r);
+  unknown.replace(unknown.find("\"OK\""), 4, "\"MAYBE\"");
+  EXPECT_THROW(ParsePlanarResult(unknown), InputError);
 }
 
 TEST(PlanarResultIo, BuildProblemMatchesFramesAndDropsMissingPoints) {
@@ -57,7 +61,7 @@ TEST(PlanarResultIo, BuildProblemMatchesFramesAndDropsMissingPoints) {
   extra.utime = 999;
   obs.frames.push_back(extra);
   std::vector<std::string> dropped;
-  const PlanarMotionProblem p = BuildPlanarProblem(obs, &dropped);
+  const PlanarMotionProblem p = BuildPlanarProblemOrThrow(obs, &dropped);
   EXPECT_EQ(p.utimes.size(), 20u);
   EXPECT_TRUE(std::is_sorted(p.utimes.begin(), p.utimes.end()));
   ASSERT_EQ(dropped.size(), 1u);
@@ -65,8 +69,18 @@ TEST(PlanarResultIo, BuildProblemMatchesFramesAndDropsMissingPoints) {
   int total = 0;
   for (const auto& c : p.cameras) total += static_cast<int>(c.point_ids.size());
   EXPECT_EQ(total, 5);
+  const PlanarProblemBuild counts = BuildPlanarProblem(obs);
+  ASSERT_TRUE(counts.ok) << counts.message;
+  EXPECT_EQ(counts.num_frames_given, 21);  // 20 + the extra utime only one camera has
+  EXPECT_EQ(counts.num_frames_used, 20);
+  EXPECT_EQ(counts.num_points_given, 6);
+  EXPECT_EQ(counts.num_points_used, 5);
+  EXPECT_EQ(counts.dropped_detail.size(), 1u);
   obs.frames.push_back(obs.frames[1]);  // duplicate (camera, utime)
-  EXPECT_THROW(BuildPlanarProblem(obs, &dropped), InputError);
+  EXPECT_THROW(BuildPlanarProblemOrThrow(obs, &dropped), InputError);
+  const PlanarProblemBuild b = BuildPlanarProblem(obs);  // the real-time version: a value, not an exception
+  EXPECT_FALSE(b.ok);
+  EXPECT_NE(b.message.find("two frames"), std::string::npos) << b.message;
 }
 
 TEST(PlanarCli, SolveAndEvalOnGeneratedFiles) {
@@ -81,7 +95,7 @@ TEST(PlanarCli, SolveAndEvalOnGeneratedFiles) {
   io::WriteGroundTruth(SceneToGroundTruth(scene), truth);
   EXPECT_EQ(RunSolveCommand(obs, out, true, 0.0, true), 0);
   const PlanarResult r = ReadPlanarResult(out);
-  EXPECT_EQ(r.status, "OK");
+  EXPECT_EQ(r.status, PlanarMotionStatus::kOk);
   EXPECT_LT(r.rms_px, r.rms_closed_form_px + 1e-12);
   EXPECT_EQ(RunEvalCommand(out, truth, ev), 0);
   const PlanarErrors e = EvaluatePlanarSolution(r.solution, TruthToSolution(io::ReadGroundTruth(truth)));

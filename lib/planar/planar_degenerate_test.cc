@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "planar/planar_eval.h"
+#include "planar/planar_alignment.h"
 #include "planar/planar_scene.h"
 #include "planar/planar_solver.h"
 
@@ -17,7 +17,7 @@ PlanarMotionSummary SolveScene(const PlanarSceneOptions& o, const PlanarMotionOp
   PlanarMotionSolution sol;
   PlanarMotionSummary sum;
   const bool ok = SolvePlanarMotion(scene.problem, opt, &sol, &sum);
-  EXPECT_EQ(ok, sum.IsOk());
+  EXPECT_EQ(ok, sum.ok());
   EXPECT_FALSE(sum.message.empty() && !ok);
   return sum;
 }
@@ -112,7 +112,7 @@ TEST(PlanarDegenerate, EveryCameraViewingAlongTheMotionPlane) {
 
 // No false alarms: generic (widely spread) scenes with noise are solved, with an RMS near the noise floor for spread motion.
 TEST(PlanarDegenerate, GenericNoisyScenesAreOk) {
-  // Smooth motion with noise is judged in planar_refine_test (its closed form is a poor start, MATH C.1).
+  // Smooth motion with noise is judged in planar_refinement_test (its closed form is a poor start, MATH C.1).
   for (auto motion : {SceneMotion::kSpread})
     for (double sigma : {0.5, 1.0, 2.0})
       for (uint32_t seed : {1u, 2u, 3u}) {

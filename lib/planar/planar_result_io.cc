@@ -2,68 +2,58 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
-#include <set>
+#include <optional>
+
+#include <nlohmann/json.hpp>
 
 #include "common/check.h"
 #include "io/json_util.h"
 
 namespace rigrecon::planar {
 
-PlanarResult MakePlanarResult(const PlanarMotionSolution& solution, const PlanarMotionSummary& summary,
-                              const PlanarRefineSummary* refine, const PlanarMotionOptions& options) {
-  PlanarResult r;
-  r.status = StatusName(summary.status);
-  r.message = summary.message;
-  r.rms_closed_form_px = summary.rms_px;
-  r.rms_px = summary.rms_px;
-  r.singular_values = summary.singular_values;
-  r.trig_conditioning = summary.trig_conditioning;
-  r.solve_time_ms = summary.total_ms;
-  for (const auto& a : summary.ambiguities)
-    r.ambiguities.push_back(std::string(AmbiguityName(a.kind)) + (a.camera_id.empty() ? "" : ":" + a.camera_id));
-  if (summary.has_solution) r.solution = solution;
-  if (refine != nullptr && summary.has_solution) {
-    r.solve_time_ms += refine->time_ms;
-    if (refine->success) {
-      r.rms_px = refine->final_rms_px;
-      const double floor_px = std::max(std::sqrt(2.0) * summary.noise_sigma_px, 1e-6);
-      if (!summary.IsOk() && summary.status == PlanarMotionStatus::kTrigIllConditioned &&
-          refine->final_rms_px <= options.max_rms_to_noise * floor_px) {
-        r.status = StatusName(PlanarMotionStatus::kOk);
-        r.message = "closed form was a poor start (" + summary.message + "); refinement reached the noise floor";
-      }
-    }
+namespace {
+
+using OrderedJson = nlohmann::ordered_json;
+
+template <typename Matrix>
+OrderedJson Rows(const Matrix& m) {
+  OrderedJson rows = OrderedJson::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    OrderedJson row = OrderedJson::array();
+    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
+    rows.push_back(std::move(row));
   }
-  return r;
+  return rows;
 }
 
+}  // namespace
+
 std::string PlanarResultToJson(const PlanarResult& r) {
-  using io::Json;
-  Json j;
+  OrderedJson j;
   j["format"] = "rigrecon.planar_result/1";
-  j["status"] = r.status;
+  j["status"] = StatusName(r.status);
   j["message"] = r.message;
-  j["ambiguities"] = r.ambiguities;
-  j["axis"] = io::VectorToJson(r.solution.axis);
-  j["plane_basis"] = io::MatrixToJson(r.solution.plane_basis);
-  j["frames"] = Json::array();
-  for (std::size_t f = 0; f < r.solution.utimes.size(); ++f) {
+  j["ambiguities"] = r.AmbiguityStrings();
+  const PlanarMotionSolution& s = r.solution;
+  j["axis"] = {s.axis.x(), s.axis.y(), s.axis.z()};
+  j["plane_basis"] = Rows(s.plane_basis);
+  j["frames"] = OrderedJson::array();
+  for (std::size_t f = 0; f < s.utimes.size(); ++f) {
     const auto fi = static_cast<Eigen::Index>(f);
-    j["frames"].push_back({{"utime", r.solution.utimes[f]},
-                           {"angle", r.solution.angle[fi]},
-                           {"t", {r.solution.t(0, fi), r.solution.t(1, fi)}}});
+    j["frames"].push_back({{"utime", s.utimes[f]}, {"angle", s.angle[fi]}, {"t", {s.t(0, fi), s.t(1, fi)}}});
   }
-  j["cameras"] = Json::array();
-  for (const auto& c : r.solution.cameras) {
-    Json cj;
+  j["cameras"] = OrderedJson::array();
+  for (const auto& c : s.cameras) {
+    OrderedJson cj;
     cj["id"] = c.id;
-    cj["P"] = io::MatrixToJson(c.P);
+    cj["P"] = Rows(c.P);
     cj["rho"] = c.rho;
-    cj["points"] = Json::object();
-    for (std::size_t n = 0; n < c.point_ids.size(); ++n)
-      cj["points"][c.point_ids[n]] = io::VectorToJson(c.points.col(static_cast<Eigen::Index>(n)));
-    j["cameras"].push_back(cj);
+    cj["points"] = OrderedJson::object();
+    for (std::size_t n = 0; n < c.point_ids.size(); ++n) {
+      const Eigen::Vector3d p = c.points.col(static_cast<Eigen::Index>(n));
+      cj["points"][c.point_ids[n]] = {p.x(), p.y(), p.z()};
+    }
+    j["cameras"].push_back(std::move(cj));
   }
   j["rms_px"] = r.rms_px;
   j["rms_closed_form_px"] = r.rms_closed_form_px;
@@ -96,9 +86,17 @@ PlanarResult ParsePlanarResult(const std::string& text, const std::string& what)
   io::RequireFormat(j, "rigrecon.planar_result/1", what);
   PlanarResult r;
   if (!j.contains("status") || !j["status"].is_string()) throw InputError(what + ": missing string \"status\"");
-  r.status = j["status"].get<std::string>();
+  const std::string status = j["status"].get<std::string>();
+  const std::optional<PlanarMotionStatus> known = StatusFromName(status);
+  if (!known) throw InputError(what + ": unknown status \"" + status + "\"");
+  r.status = *known;
+  r.closed_form.status = r.status;
   r.message = j.value("message", std::string());
-  r.ambiguities = Strings(j, "ambiguities", what);
+  for (const std::string& a : Strings(j, "ambiguities", what)) {
+    const std::optional<PlanarAmbiguityEntry> entry = AmbiguityFromString(a);
+    if (!entry) throw InputError(what + ": unknown ambiguity \"" + a + "\"");
+    r.ambiguities.push_back(*entry);
+  }
   r.dropped_points = Strings(j, "dropped_points", what);
   if (j.contains("axis")) r.solution.axis = io::JsonToVector(j["axis"], 3, what + ": axis");
   if (j.contains("plane_basis")) r.solution.plane_basis = io::JsonToMatrix(j["plane_basis"], 3, 2, what + ": plane_basis");
@@ -152,61 +150,6 @@ PlanarResult ReadPlanarResult(const std::string& path) { return ParsePlanarResul
 
 void WritePlanarResult(const PlanarResult& result, const std::string& path) {
   io::WriteTextFile(path, PlanarResultToJson(result) + "\n");
-}
-
-PlanarMotionProblem BuildPlanarProblem(const io::Observations& obs, std::vector<std::string>* dropped,
-                                       std::vector<std::string>* dropped_detail) {
-  // camera -> utime -> frame index
-  std::map<std::string, std::map<int64_t, const io::ObservationFrame*>> by_camera;
-  for (const auto& f : obs.frames) {
-    auto& m = by_camera[f.camera];
-    if (!m.emplace(f.utime, &f).second)
-      throw InputError("observations: camera '" + f.camera + "' has two frames with utime " + std::to_string(f.utime));
-  }
-  std::vector<std::string> camera_ids;
-  for (const auto& c : obs.cameras)
-    if (by_camera.count(c.id)) camera_ids.push_back(c.id);
-  if (camera_ids.empty()) throw InputError("observations: no frames");
-  std::vector<int64_t> utimes;
-  for (const auto& [u, f] : by_camera[camera_ids[0]]) {
-    bool all = true;
-    for (const auto& id : camera_ids) all = all && by_camera[id].count(u) > 0;
-    if (all) utimes.push_back(u);
-  }
-  if (utimes.empty()) throw InputError("observations: no utime is shared by all cameras (frames are matched by identical utime)");
-  PlanarMotionProblem p;
-  p.utimes = utimes;
-  std::set<std::string> dropped_ids;
-  for (const auto& id : camera_ids) {
-    const auto& frames = by_camera[id];
-    std::map<std::string, int> count;
-    for (int64_t u : utimes)
-      for (const auto& [pid, uv] : frames.at(u)->points) ++count[pid];
-    PlanarCameraObservations c;
-    c.id = id;
-    for (const auto& [pid, n] : count) {
-      if (n == static_cast<int>(utimes.size())) {
-        c.point_ids.push_back(pid);
-      } else {
-        dropped_ids.insert(pid);
-        if (dropped_detail != nullptr) dropped_detail->push_back(id + "/" + pid);
-      }
-    }
-    if (c.point_ids.empty()) continue;
-    c.W.resize(static_cast<Eigen::Index>(utimes.size()), static_cast<Eigen::Index>(2 * c.point_ids.size()));
-    for (std::size_t f = 0; f < utimes.size(); ++f) {
-      const auto& pts = frames.at(utimes[f])->points;
-      for (std::size_t n = 0; n < c.point_ids.size(); ++n) {
-        const Eigen::Vector2d& uv = pts.at(c.point_ids[n]);
-        c.W(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(2 * n)) = uv.x();
-        c.W(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(2 * n + 1)) = uv.y();
-      }
-    }
-    p.cameras.push_back(std::move(c));
-  }
-  if (p.cameras.empty()) throw InputError("observations: no point is seen in every frame of its camera");
-  if (dropped != nullptr) dropped->assign(dropped_ids.begin(), dropped_ids.end());
-  return p;
 }
 
 PlanarMotionSolution TruthToSolution(const io::GroundTruth& gt) {

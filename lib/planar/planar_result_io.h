@@ -1,47 +1,21 @@
-// Planar results as JSON (`rigrecon.planar_result/1`, docs/formats.md), written by `rigrecon-solve planar` and
-// by the reconstruction service, read by `rigrecon-eval planar`; and the observations -> problem conversion of
-// the batch tool.
+// Planar results (planar_pipeline.h) as JSON (`rigrecon.planar_result/1`, docs/formats.md): the one writer and
+// reader, used by `rigrecon-solve planar`, the reconstruction service (--out-json), `rigrecon-eval planar` and
+// `rigrecon-plot`. Keys are written in the order of docs/formats.md; the diagnostics of the steps are not written.
 #pragma once
 
 #include <string>
 #include <vector>
 
 #include "io/groundtruth.h"
-#include "io/observations.h"
-#include "planar/planar_refine.h"
-#include "planar/planar_solver.h"
+#include "planar/planar_pipeline.h"
 
 namespace rigrecon::planar {
 
-struct PlanarResult {
-  std::string status = "OK";               // StatusName()
-  std::string message;
-  std::vector<std::string> ambiguities;    // AmbiguityName(), ":<camera id>" appended for per-camera entries
-  PlanarMotionSolution solution;           // frames (utime, angle, t), axis, plane_basis, cameras (P, rho, points)
-  double rms_px = 0.0;                     // final (refined when refined)
-  double rms_closed_form_px = 0.0;
-  std::vector<double> singular_values;     // of W, px
-  double trig_conditioning = 0.0;
-  std::vector<std::string> dropped_points; // ids dropped because missing from some frame (sorted, unique)
-  double solve_time_ms = 0.0;
-};
-
-// Result of a solve (and optional refinement). With a refinement, a closed form that failed only the final
-// RMS-to-noise check (summary.has_solution) becomes OK when the refined RMS passes that check.
-PlanarResult MakePlanarResult(const PlanarMotionSolution& solution, const PlanarMotionSummary& summary,
-                              const PlanarRefineSummary* refine, const PlanarMotionOptions& options);
-
-std::string PlanarResultToJson(const PlanarResult& result);
-PlanarResult ParsePlanarResult(const std::string& json_text, const std::string& what = "planar result");  // throws InputError
+std::string PlanarResultToJson(const PlanarResult& result);  // ends without a newline
+// Throws InputError naming the problem (wrong format tag, missing field, unknown status or ambiguity).
+PlanarResult ParsePlanarResult(const std::string& json_text, const std::string& what = "planar result");
 PlanarResult ReadPlanarResult(const std::string& path);                       // throws InputError
-void WritePlanarResult(const PlanarResult& result, const std::string& path);  // throws InputError
-
-// Observations -> problem: frames matched across cameras by identical utime (only utimes every camera has are
-// used); a point missing from any used frame of its camera is dropped and listed in `dropped` (as "camera/id" in
-// `dropped_detail`); cameras left without points are dropped. Throws InputError for inconsistent input
-// (duplicate camera/utime, no common frame, nothing left).
-PlanarMotionProblem BuildPlanarProblem(const io::Observations& obs, std::vector<std::string>* dropped,
-                                       std::vector<std::string>* dropped_detail = nullptr);
+void WritePlanarResult(const PlanarResult& result, const std::string& path);  // throws InputError; adds a newline
 
 // Ground truth -> solution layout for scoring (cameras' P_affine, object points by id for every camera, object
 // frames). Throws InputError when a camera has no P_affine.

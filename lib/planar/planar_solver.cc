@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -170,6 +171,8 @@ const char* StatusName(PlanarMotionStatus status) {
     case PlanarMotionStatus::kTrigIllConditioned: return "TRIG_ILL_CONDITIONED";
     case PlanarMotionStatus::kAllCamerasInMotionPlane: return "ALL_CAMERAS_IN_MOTION_PLANE";
     case PlanarMotionStatus::kNumericalFailure: return "NUMERICAL_FAILURE";
+    case PlanarMotionStatus::kNoObservations: return "NO_OBSERVATIONS";
+    case PlanarMotionStatus::kNoWindow: return "NO_WINDOW";
   }
   return "UNKNOWN";
 }
@@ -181,6 +184,54 @@ const char* AmbiguityName(PlanarAmbiguity ambiguity) {
     case PlanarAmbiguity::kPointHeightsUnobservable: return "point_heights_unobservable";
   }
   return "unknown";
+}
+
+std::optional<PlanarMotionStatus> StatusFromName(const std::string& name) {
+  for (int i = static_cast<int>(PlanarMotionStatus::kOk); i <= static_cast<int>(PlanarMotionStatus::kNoWindow); ++i)
+    if (name == StatusName(static_cast<PlanarMotionStatus>(i))) return static_cast<PlanarMotionStatus>(i);
+  return std::nullopt;
+}
+
+std::optional<PlanarAmbiguityEntry> AmbiguityFromString(const std::string& text) {
+  const std::size_t colon = text.find(':');
+  const std::string kind = text.substr(0, colon);
+  for (PlanarAmbiguity a : {PlanarAmbiguity::kAxisTranslationPerCamera, PlanarAmbiguity::kAxisSignPerCamera,
+                            PlanarAmbiguity::kPointHeightsUnobservable})
+    if (kind == AmbiguityName(a)) return PlanarAmbiguityEntry{a, colon == std::string::npos ? "" : text.substr(colon + 1)};
+  return std::nullopt;
+}
+
+std::optional<Eigen::Vector3d> PlanarCameraSolution::FindPoint(const std::string& point_id) const {
+  for (std::size_t n = 0; n < point_ids.size(); ++n)
+    if (point_ids[n] == point_id) return Eigen::Vector3d(points.col(static_cast<Eigen::Index>(n)));
+  return std::nullopt;
+}
+
+void PlanarCameraSolution::SetPoint(const std::string& point_id, const Eigen::Vector3d& s) {
+  for (std::size_t n = 0; n < point_ids.size(); ++n)
+    if (point_ids[n] == point_id) {
+      points.col(static_cast<Eigen::Index>(n)) = s;
+      return;
+    }
+  point_ids.push_back(point_id);
+  points.conservativeResize(3, static_cast<Eigen::Index>(point_ids.size()));
+  points.col(points.cols() - 1) = s;
+}
+
+const PlanarCameraSolution* PlanarMotionSolution::FindCamera(const std::string& camera_id) const {
+  for (const auto& c : cameras)
+    if (c.id == camera_id) return &c;
+  return nullptr;
+}
+
+std::string PlanarMotionSummary::BriefReport() const {
+  std::ostringstream os;
+  os << "planar closed form: " << StatusName(status) << ", F=" << num_frames << " K=" << num_cameras
+     << " N=" << num_points << ", motion rank " << motion_rank << " (s5/noise edge " << motion_snr
+     << "), trig s15/s14 " << trig_ratio << ", RMS " << rms_px << " px, " << total_ms << " ms (factorization "
+     << factorization_ms << ", trig " << trig_ms << ")";
+  if (!message.empty()) os << ": " << message;
+  return os.str();
 }
 
 Eigen::Matrix2d PlanarRotation(double angle) {

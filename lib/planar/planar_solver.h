@@ -37,6 +37,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -122,8 +123,12 @@ enum class PlanarMotionStatus {
   kTrigIllConditioned,        // A.2 null space not 1-D (trig_ratio > max_trig_ratio), e.g. too few distinct angles
   kAllCamerasInMotionPlane,   // no camera with invertible Pt^k (A.5, A.10): every camera views along the plane
   kNumericalFailure,          // a step that must succeed for valid data did not (indefinite X or G, singular LS)
+  // Set by the reconstruction service (planar_motion_t, docs/formats.md), not by the closed form:
+  kNoObservations,            // no camera sees an object point in every frame of the window
+  kNoWindow,                  // no window has been solved yet (the accumulated rig estimate is empty)
 };
 const char* StatusName(PlanarMotionStatus status);
+std::optional<PlanarMotionStatus> StatusFromName(const std::string& name);  // inverse of StatusName
 
 // Residual freedoms the data cannot fix, named in the result (MATH A.9).
 enum class PlanarAmbiguity {
@@ -138,6 +143,9 @@ struct PlanarAmbiguityEntry {
   std::string camera_id;  // empty when it concerns every camera
 };
 
+// "kind" or "kind:camera" (the JSON spelling, PlanarResult::AmbiguityStrings) -> entry; nullopt if unknown.
+std::optional<PlanarAmbiguityEntry> AmbiguityFromString(const std::string& text);
+
 struct PlanarCameraSolution {
   std::string id;
   Eigen::Matrix<double, 2, 4> P = Eigen::Matrix<double, 2, 4>::Zero();  // px <- world; [Pi^T | w | b]
@@ -145,6 +153,11 @@ struct PlanarCameraSolution {
   std::vector<std::string> point_ids;      // N_k
   Eigen::Matrix3Xd points;                 // 3 x N_k, object frame
   bool heights_observable = true;          // false: camera looks along the axis (A.7)
+
+  // Point `id` (object frame), or nullopt (linear search: a camera tracks tens of points).
+  std::optional<Eigen::Vector3d> FindPoint(const std::string& id) const;
+  // Sets point `id` (appends a column when new).
+  void SetPoint(const std::string& id, const Eigen::Vector3d& s);
 };
 
 struct PlanarMotionSolution {
@@ -154,6 +167,9 @@ struct PlanarMotionSolution {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
   Eigen::Matrix<double, 3, 2> plane_basis = (Eigen::Matrix<double, 3, 2>() << 1, 0, 0, 1, 0, 0).finished();
   std::vector<PlanarCameraSolution> cameras;  // same order as the problem
+
+  const PlanarCameraSolution* FindCamera(const std::string& id) const;  // nullptr when absent
+  int num_frames() const { return static_cast<int>(utimes.size()); }
 };
 
 struct PlanarMotionSummary {
@@ -187,13 +203,14 @@ struct PlanarMotionSummary {
   double total_ms = 0.0;
 
   // A complete solution was written (status OK, or kTrigIllConditioned found by the final RMS check: then the
-  // solution is a poor start that a refinement may still rescue; see planar_refine.h).
+  // solution is a poor start that a refinement may still rescue; see planar_refinement.h).
   bool has_solution = false;
 
-  bool IsOk() const { return status == PlanarMotionStatus::kOk; }
+  bool ok() const { return status == PlanarMotionStatus::kOk; }
+  std::string BriefReport() const;  // one line: status, F/K/N, rank, trig ratio, RMS, timings
 };
 
-// Solves the problem. Returns summary->IsOk(). Never throws for any data; solution is valid only when OK
+// Solves the problem. Returns summary->ok(). Never throws for any data; solution is valid only when OK
 // (or, as a starting point only, when summary->has_solution).
 // options must have passed Check().
 bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOptions& options,

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "planar/planar_eval.h"
+#include "planar/planar_alignment.h"
 #include "planar/planar_scene.h"
 
 namespace rigrecon::planar {
@@ -55,7 +55,7 @@ TEST(PlanarSolver, ExactRecoveryOnRandomisedScenes) {
     const Solved s = Solve(scene.problem);
     const std::string what = "trial " + std::to_string(trial) + " K=" + std::to_string(o.num_cameras) +
                              " F=" + std::to_string(o.num_frames) + " N0=" + std::to_string(o.points_per_camera[0]);
-    ASSERT_TRUE(s.summary.IsOk()) << what << ": " << StatusName(s.summary.status) << " " << s.summary.message;
+    ASSERT_TRUE(s.summary.ok()) << what << ": " << StatusName(s.summary.status) << " " << s.summary.message;
     EXPECT_LE(s.summary.rms_px, 1e-8) << what;
     EXPECT_EQ(s.summary.motion_rank, 5) << what;
     ExpectExact(EvaluatePlanarSolution(s.solution, scene.truth), what);
@@ -84,7 +84,7 @@ TEST(PlanarSolver, FullSvdAndSubspaceIterationAgree) {
   PlanarMotionOptions full;
   full.factorization = PlanarFactorization::kFullSvd;
   const Solved a = Solve(scene.problem), b = Solve(scene.problem, full);
-  ASSERT_TRUE(a.summary.IsOk() && b.summary.IsOk());
+  ASSERT_TRUE(a.summary.ok() && b.summary.ok());
   EXPECT_NEAR(a.summary.rms_px, b.summary.rms_px, 1e-9);
   for (int i = 0; i < 5; ++i)  // beyond the 5th, the Ritz values are lower bounds only
     EXPECT_NEAR(a.summary.singular_values[i], b.summary.singular_values[i], 1e-9 * b.summary.singular_values[0]);
@@ -100,7 +100,7 @@ TEST(PlanarSolver, MinimalCaseOneCameraTwoPoints) {
     o.seed = seed;
     const PlanarScene scene = MakePlanarScene(o);
     const Solved s = Solve(scene.problem);
-    ASSERT_TRUE(s.summary.IsOk()) << StatusName(s.summary.status) << " " << s.summary.message;
+    ASSERT_TRUE(s.summary.ok()) << StatusName(s.summary.status) << " " << s.summary.message;
     EXPECT_EQ(s.summary.num_columns, 4);
     ExpectExact(EvaluatePlanarSolution(s.solution, scene.truth), "1x2 seed " + std::to_string(seed));
   }
@@ -115,7 +115,7 @@ TEST(PlanarSolver, MinimalCaseTwoCamerasOnePointEach) {
     o.seed = seed;
     const PlanarScene scene = MakePlanarScene(o);
     const Solved s = Solve(scene.problem);
-    ASSERT_TRUE(s.summary.IsOk()) << StatusName(s.summary.status) << " " << s.summary.message;
+    ASSERT_TRUE(s.summary.ok()) << StatusName(s.summary.status) << " " << s.summary.message;
     ExpectExact(EvaluatePlanarSolution(s.solution, scene.truth), "2x1 seed " + std::to_string(seed));
   }
 }
@@ -127,7 +127,7 @@ TEST(PlanarSolver, OneCameraInTheMotionPlaneAmongOthers) {
   o.elevation_deg = {0.0, 30.0, 50.0};
   const PlanarScene scene = MakePlanarScene(o);
   const Solved s = Solve(scene.problem);
-  ASSERT_TRUE(s.summary.IsOk()) << s.summary.message;
+  ASSERT_TRUE(s.summary.ok()) << s.summary.message;
   ExpectExact(EvaluatePlanarSolution(s.solution, scene.truth), "in-plane camera");
 }
 
@@ -138,7 +138,7 @@ TEST(PlanarSolver, CameraLookingAlongTheAxisNamesUnobservableHeights) {
   o.elevation_deg = {90.0, 35.0};
   const PlanarScene scene = MakePlanarScene(o);
   const Solved s = Solve(scene.problem);
-  ASSERT_TRUE(s.summary.IsOk()) << s.summary.message;
+  ASSERT_TRUE(s.summary.ok()) << s.summary.message;
   EXPECT_FALSE(s.solution.cameras[0].heights_observable);
   EXPECT_TRUE(s.solution.cameras[1].heights_observable);
   bool named = false;
@@ -163,7 +163,7 @@ TEST(PlanarSolver, NoiseFreeResultIsInvariantToPermutationsScalingAndImageOrigin
   o.noise_sigma_px = 0.3;  // with noise the result must still be the same estimate
   const PlanarScene scene = MakePlanarScene(o);
   const Solved ref = Solve(scene.problem);
-  ASSERT_TRUE(ref.summary.IsOk()) << ref.summary.message;
+  ASSERT_TRUE(ref.summary.ok()) << ref.summary.message;
 
   // Permute cameras and the points inside each camera.
   PlanarMotionProblem perm;
@@ -186,7 +186,7 @@ TEST(PlanarSolver, NoiseFreeResultIsInvariantToPermutationsScalingAndImageOrigin
     perm.cameras.push_back(pc);
   }
   const Solved sp = Solve(perm);
-  ASSERT_TRUE(sp.summary.IsOk());
+  ASSERT_TRUE(sp.summary.ok());
   EXPECT_NEAR(sp.summary.rms_px, ref.summary.rms_px, 1e-9);
   ExpectExact(EvaluatePlanarSolution(sp.solution, ref.solution), "permuted");
 
@@ -197,7 +197,7 @@ TEST(PlanarSolver, NoiseFreeResultIsInvariantToPermutationsScalingAndImageOrigin
     for (Eigen::Index j = 0; j < W.cols(); ++j) W.col(j) = 3.7 * W.col(j).array() + (j % 2 ? -80.0 : 250.0 + 10.0 * k);
   }
   const Solved sm = Solve(moved);
-  ASSERT_TRUE(sm.summary.IsOk());
+  ASSERT_TRUE(sm.summary.ok());
   EXPECT_NEAR(sm.summary.rms_px, 3.7 * ref.summary.rms_px, 1e-9);
   const PlanarErrors e = EvaluatePlanarSolution(sm.solution, ref.solution);
   EXPECT_LE(e.angle_max_rad, kExact);
@@ -222,7 +222,7 @@ TEST(PlanarSolver, SharedPointIdsFixThePerCameraAxisShift) {
   const Solved off = Solve(scene.problem, opt);
   opt.use_shared_point_ids = true;
   const Solved on = Solve(scene.problem, opt);
-  ASSERT_TRUE(off.summary.IsOk() && on.summary.IsOk());
+  ASSERT_TRUE(off.summary.ok() && on.summary.ok());
   EXPECT_FALSE(off.summary.ambiguities.empty());
   for (const auto& a : on.summary.ambiguities) EXPECT_NE(a.kind, PlanarAmbiguity::kAxisTranslationPerCamera);
   EXPECT_LE(on.summary.rms_px, 1e-8);

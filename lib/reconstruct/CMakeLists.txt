@@ -1,11 +1,12 @@
 rigrecon_add_library(reconstruct
   SOURCES continuity.cc keyframes.cc reconstructor.cc service.cc solve_worker.cc
   DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes rigrecon::linalg
+       rigrecon::planar
        Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 
-# The real solvers, when their libraries are in the tree (they are added after this folder, so test the sources).
-rigrecon_add_library(reconstruct_solvers SOURCES real_solvers.cc DEPS rigrecon::reconstruct rigrecon::linalg)
-foreach(solver planar refplane)
+# The real solvers (lib/refplane when it is in the tree: it is added after this folder, so test the sources).
+rigrecon_add_library(reconstruct_solvers SOURCES real_solvers.cc DEPS rigrecon::reconstruct rigrecon::planar rigrecon::linalg)
+foreach(solver refplane)
   string(TOUPPER ${solver} upper)
   if(EXISTS "${PROJECT_SOURCE_DIR}/lib/${solver}/CMakeLists.txt")
     target_link_libraries(rigrecon_reconstruct_solvers PUBLIC rigrecon::${solver})

@@ -21,16 +21,22 @@ using testing::SyntheticRig;
 RigModel TruthModel(const SyntheticRig& rig) {
   RigModel m;
   for (int k = 0; k < rig.options().num_cameras; ++k) {
-    PlanarCamera c;
+    planar::PlanarCameraSolution c;
     c.id = rig.CameraId(k);
     c.P = rig.P(k);
     c.rho = rig.P(k).row(0).leftCols<3>().norm();
-    c.points = rig.object_points();
+    for (const auto& [id, s] : rig.object_points()) c.SetPoint(id, s);
     m.cameras[c.id] = c;
     m.camera_weight[c.id] = 1;
   }
   m.windows_merged = 1;
   return m;
+}
+
+// The window mapped onto the reference by the alignment (planar::ApplyGauge).
+planar::PlanarMotionSolution Aligned(planar::PlanarMotionSolution w, const planar::PlanarAlignment& al) {
+  planar::ApplyGauge(al.gauge, &w);
+  return w;
 }
 
 io::Observations WindowObservations(const SyntheticRig& rig, int64_t t0, int frames, int64_t dt) {
@@ -57,22 +63,25 @@ TEST(Continuity, RandomGaugeWindowsAreMappedBackExactly) {
   int seen_eps[2] = {0, 0};
   for (int w = 0; w < 12; ++w) {
     const int64_t t0 = so.start_utime + 1'000'000 + 977'777 * w;
-    PlanarEstimate e = oracle.Solve(WindowObservations(rig, t0, 20, 50'000), {});
+    planar::PlanarResult e = oracle.Solve(WindowObservations(rig, t0, 20, 50'000), {});
     ASSERT_TRUE(e.ok());
-    ToAxisFrame(&e);
-    const RigAlignment al = AlignToRig(e, truth);
+    e.solution = planar::ToAxisFrame(e.solution);
+    const planar::PlanarAlignment al = planar::AlignToReference(e.solution, truth.cameras);
     ASSERT_TRUE(al.ok) << al.message;
-    ++seen_eps[al.eps > 0 ? 0 : 1];
+    ++seen_eps[al.gauge.eps > 0 ? 0 : 1];
     EXPECT_LT(al.camera_rel_error, 1e-12);
-    const PlanarEstimate a = ApplyAlignment(e, al);
-    for (const PlanarCamera& c : a.cameras) {
-      const PlanarCamera& g = truth.cameras.at(c.id);
+    const planar::PlanarMotionSolution a = Aligned(e.solution, al);
+    for (const planar::PlanarCameraSolution& c : a.cameras) {
+      const planar::PlanarCameraSolution& g = truth.cameras.at(c.id);
       EXPECT_LT((c.P - g.P).norm(), 1e-9 * g.P.norm()) << c.id;
-      for (const auto& [id, s] : c.points) EXPECT_LT((s - g.points.at(id)).norm(), 1e-10) << id;
+      for (std::size_t n = 0; n < c.point_ids.size(); ++n)
+        EXPECT_LT((c.points.col(static_cast<Eigen::Index>(n)) - *g.FindPoint(c.point_ids[n])).norm(), 1e-10)
+            << c.point_ids[n];
     }
     for (std::size_t f = 0; f < a.utimes.size(); ++f) {
-      EXPECT_NEAR(std::remainder(a.angles[f] - rig.Angle(a.utimes[f]), 2 * M_PI), 0, 1e-10);
-      EXPECT_LT((a.t[f] - rig.Translation(a.utimes[f])).norm(), 1e-10);
+      const auto fi = static_cast<Eigen::Index>(f);
+      EXPECT_NEAR(std::remainder(a.angle[fi] - rig.Angle(a.utimes[f]), 2 * M_PI), 0, 1e-10);
+      EXPECT_LT((a.t.col(fi) - rig.Translation(a.utimes[f])).norm(), 1e-10);
     }
   }
   EXPECT_GT(seen_eps[0], 0);  // both handedness signs occurred
@@ -86,9 +95,9 @@ TEST(Continuity, NoCommonCameraIsReportedNotGuessed) {
   SyntheticRig rig(so);
   RigModel truth = TruthModel(rig);
   OracleSolver oracle(&rig);
-  PlanarEstimate e = oracle.Solve(WindowObservations(rig, so.start_utime, 20, 50'000), {});
-  for (auto& c : e.cameras) c.id += "_other";
-  const RigAlignment al = AlignToRig(e, truth);
+  planar::PlanarResult e = oracle.Solve(WindowObservations(rig, so.start_utime, 20, 50'000), {});
+  for (auto& c : e.solution.cameras) c.id += "_other";
+  const planar::PlanarAlignment al = planar::AlignToReference(e.solution, truth.cameras);
   EXPECT_FALSE(al.ok);
   EXPECT_EQ(al.common_cameras, 0);
 }
@@ -100,21 +109,21 @@ TEST(Continuity, MergingAlignedWindowsKeepsTheTruth) {
   OracleSolver oracle(&rig);
   RigModel model;
   for (int w = 0; w < 5; ++w) {
-    PlanarEstimate e = oracle.Solve(WindowObservations(rig, so.start_utime + 500'000 * w, 20, 40'000), {});
-    ToAxisFrame(&e);
+    planar::PlanarResult e = oracle.Solve(WindowObservations(rig, so.start_utime + 500'000 * w, 20, 40'000), {});
+    e.solution = planar::ToAxisFrame(e.solution);
     if (model.empty()) {
-      MergeIntoRig(e, &model);
+      MergeIntoRig(e.solution, &model);
     } else {
-      const RigAlignment al = AlignToRig(e, model);
+      const planar::PlanarAlignment al = planar::AlignToReference(e.solution, model.cameras);
       ASSERT_TRUE(al.ok);
-      MergeIntoRig(ApplyAlignment(e, al), &model);
+      MergeIntoRig(Aligned(e.solution, al), &model);
     }
   }
   EXPECT_EQ(model.windows_merged, 5);
   // The model is the truth in the first window's gauge: aligning it to the truth leaves no residual.
-  PlanarEstimate as_estimate;
+  planar::PlanarMotionSolution as_estimate;
   for (const auto& [id, c] : model.cameras) as_estimate.cameras.push_back(c);
-  const RigAlignment al = AlignToRig(as_estimate, TruthModel(rig));
+  const planar::PlanarAlignment al = planar::AlignToReference(as_estimate, TruthModel(rig).cameras);
   ASSERT_TRUE(al.ok);
   EXPECT_LT(al.camera_rel_error, 1e-9);
 }

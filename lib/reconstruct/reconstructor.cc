@@ -15,6 +15,7 @@
 
 #include "common/check.h"
 #include "common/logging.h"
+#include "planar/planar_result_io.h"
 #include "reconstruct/keyframes.h"
 
 namespace rigrecon::reconstruct {
@@ -159,7 +160,7 @@ void Reconstructor::OnSynced(sync::SyncedFrame frame) {
 struct Reconstructor::PlanarJob {
   // Prepared on the loop thread.
   io::Observations obs;
-  PlanarSolveOptions options;
+  planar::PlanarPipelineOptions options = planar::RealTimePipelineOptions();
   std::vector<int64_t> key_utimes;    // µs, rig clock, the keyframes' grid times
   std::vector<std::string> missing;   // cameras without object points in every keyframe
   int64_t window_utime = 0;           // µs, rig clock, newest synchronised frame of the window
@@ -167,7 +168,7 @@ struct Reconstructor::PlanarJob {
   bool after_finish = false;          // solved by Finish(): not a live latency sample
   double prepare_ms = 0, prepare_cpu_ms = 0;
   // Filled by ExecutePlanar.
-  PlanarEstimate estimate;
+  planar::PlanarResult estimate;
   double execute_ms = 0, execute_cpu_ms = 0;
 };
 
@@ -304,11 +305,12 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
   }
   for (int i : sel.indices) job->key_utimes.push_back(history_[static_cast<std::size_t>(i)].utime);
   job->options.refine = rig_cfg_.reconstruct.refine;
-  if (async_) job->options.refine_budget_ms = options_.live_refine_budget_ms;
-  // Warm start (PlanarSolveOptions::initial): the rig estimate and a pose per keyframe from its cameras. The solver only uses it where the closed form is not degenerate.
+  if (async_) job->options.time_budget_ms = options_.live_refine_budget_ms;
+  // Warm start (planar::PlanarPipelineOptions::initial): the rig estimate and a pose per keyframe from its cameras. The solver only uses it where the closed form is not degenerate.
   if (options_.warm_start && job->options.refine && !rig_.empty()) {
-    PlanarEstimate init;
-    init.axis = Eigen::Vector3d::UnitZ();  // the rig frame is an axis frame (continuity.h)
+    planar::PlanarMotionSolution init;  // the rig frame is an axis frame (continuity.h)
+    std::vector<double> angles;
+    std::vector<Eigen::Vector2d> ts;
     bool complete = true;
     for (int i : sel.indices) {
       const sync::SyncedFrame& f = history_[static_cast<std::size_t>(i)];
@@ -319,10 +321,13 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
         break;
       }
       init.utimes.push_back(f.utime);
-      init.angles.push_back(pose->angle);
-      init.t.push_back(pose->t);
+      angles.push_back(pose->angle);
+      ts.push_back(pose->t);
     }
     if (complete) {
+      init.angle = Eigen::Map<const Eigen::VectorXd>(angles.data(), static_cast<Eigen::Index>(angles.size()));
+      init.t.resize(2, static_cast<Eigen::Index>(ts.size()));
+      for (std::size_t f = 0; f < ts.size(); ++f) init.t.col(static_cast<Eigen::Index>(f)) = ts[f];
       for (const auto& [id, c] : rig_.cameras) init.cameras.push_back(c);
       job->options.initial = std::move(init);
     }
@@ -337,15 +342,14 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
 void Reconstructor::ExecutePlanar(PlanarJob* job) {
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuMs();
-  PlanarEstimate& e = job->estimate;
+  planar::PlanarResult& e = job->estimate;
   if (job->obs.cameras.empty()) {
-    e.status = -1;
-    e.status_name = "NO_OBSERVATIONS";
-    e.message = "no camera sees an object point in every keyframe";
+    e = planar::FailedPlanarResult(planar::PlanarMotionStatus::kNoObservations,
+                                   "no camera sees an object point in every keyframe");
   } else {
     e = planar_->Solve(job->obs, job->options);
   }
-  if (e.utimes.empty() && e.ok()) e.utimes = job->key_utimes;
+  if (e.solution.utimes.empty() && e.ok()) e.solution.utimes = job->key_utimes;
   job->execute_ms = WallMs(wall0);
   job->execute_cpu_ms = ThreadCpuMs() - cpu0;
 }
@@ -353,42 +357,48 @@ void Reconstructor::ExecutePlanar(PlanarJob* job) {
 void Reconstructor::CompletePlanar(PlanarJob* job) {
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuMs();
-  PlanarEstimate e = std::move(job->estimate);
+  planar::PlanarResult e = std::move(job->estimate);
   last_missing_cameras_ = Join(job->missing);
   ++stats_.windows;
   std::string note;
-  PlanarEstimate published = e;
+  planar::PlanarResult published = e;
+  // The window in the rig frame (planar::ApplyGauge of the alignment).
+  auto aligned = [&e](const planar::PlanarAlignment& al) {
+    planar::PlanarResult a = e;
+    planar::ApplyGauge(al.gauge, &a.solution);
+    return a;
+  };
   if (e.ok()) {
     ++stats_.windows_ok;
-    ToAxisFrame(&e);
+    e.solution = planar::ToAxisFrame(e.solution);
     if (e.rms_px > options_.merge_max_rms_px) {
       note = "not merged: reprojection RMS " + std::to_string(e.rms_px) + " px > " +
              std::to_string(options_.merge_max_rms_px);
       published = e;
       if (!rig_.empty()) {
-        const RigAlignment al = AlignToRig(e, rig_);
-        if (al.ok) published = ApplyAlignment(e, al);
+        const planar::PlanarAlignment al = planar::AlignToReference(e.solution, rig_.cameras);
+        if (al.ok) published = aligned(al);
       }
     } else if (rig_.empty()) {
-      MergeIntoRig(e, &rig_);
+      MergeIntoRig(e.solution, &rig_);
       rig_rms_px_ = e.rms_px;
       ++stats_.windows_merged;
       published = e;
     } else {
-      const RigAlignment al = AlignToRig(e, rig_);
+      const planar::PlanarAlignment al = planar::AlignToReference(e.solution, rig_.cameras);
       if (!al.ok) {
         ++stats_.windows_not_aligned;
         note = "window not aligned to the rig estimate (" + al.message + "); published in its own gauge";
         published = e;
       } else {
-        published = ApplyAlignment(e, al);
+        published = aligned(al);
         const int n = rig_.windows_merged;
         if (rig_rms_px_ > options_.reanchor_min_rig_rms_px && e.rms_px < options_.reanchor_rms_ratio * rig_rms_px_) {
           // Much better than what the estimate was built from (e.g. the first windows of a run, before the
           // motion spanned the subspace): it replaces the estimate, in the same rig frame.
           const int merged = rig_.windows_merged;
           rig_ = RigModel{};
-          MergeIntoRig(published, &rig_);
+          MergeIntoRig(published.solution, &rig_);
           rig_.windows_merged = merged + 1;
           rig_rms_px_ = e.rms_px;
           ++stats_.windows_merged;
@@ -397,7 +407,7 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
         } else if (n >= options_.merge_min_windows_for_gate && al.camera_rel_error > options_.merge_max_camera_rel) {
           note = "not merged: cameras differ from the rig estimate by " + std::to_string(al.camera_rel_error);
         } else {
-          MergeIntoRig(published, &rig_);
+          MergeIntoRig(published.solution, &rig_);
           rig_rms_px_ = (rig_rms_px_ * n + e.rms_px) / (n + 1);
           ++stats_.windows_merged;
         }
@@ -410,15 +420,16 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
     note += std::string(note.empty() ? "" : "; ") + "cameras without points in every keyframe: " + last_missing_cameras_;
   }
   if (!note.empty()) published.message += std::string(published.message.empty() ? "" : "; ") + note;
-  last_planar_status_ = e.status_name;
+  last_planar_status_ = planar::StatusName(e.status);
   last_window_ = published;
 
   // Unwrapped angle range over the window (keyframe selection quality, MATH C.1).
   double spread = 0;
-  if (!published.angles.empty()) {
-    double a = published.angles[0], lo = a, hi = a;
-    for (std::size_t f = 1; f < published.angles.size(); ++f) {
-      a += std::remainder(published.angles[f] - published.angles[f - 1], 2 * M_PI);
+  const Eigen::VectorXd& angles = published.solution.angle;
+  if (angles.size() > 0) {
+    double a = angles[0], lo = a, hi = a;
+    for (Eigen::Index f = 1; f < angles.size(); ++f) {
+      a += std::remainder(angles[f] - angles[f - 1], 2 * M_PI);
       lo = std::min(lo, a);
       hi = std::max(hi, a);
     }
@@ -556,36 +567,37 @@ void Reconstructor::CompleteRefplane(RefplaneJob* job) {
   sink_->OnRefplane(msg);
 }
 
-planar_motion_t Reconstructor::ToMessage(const PlanarEstimate& e, int64_t utime, double spread, double latency_ms,
+planar_motion_t Reconstructor::ToMessage(const planar::PlanarResult& e, int64_t utime, double spread, double latency_ms,
                                          double solve_ms) {
   planar_motion_t m{};
   m.utime = utime;
   m.seq = planar_seq_++;
-  m.status = e.status;
-  m.status_name = e.status_name;
+  const planar::PlanarMotionSolution& s = e.solution;
+  m.status = static_cast<int32_t>(e.status);
+  m.status_name = planar::StatusName(e.status);
   m.message = e.message;
-  m.ambiguities = Join(e.ambiguities);
-  const bool has_frames = e.angles.size() == e.utimes.size() && e.t.size() == e.utimes.size();
-  if (has_frames) {
-    for (std::size_t f = 0; f < e.utimes.size(); ++f) {
-      m.frame_utimes.push_back(e.utimes[f]);
-      m.angle.push_back(e.angles[f]);
-      m.t.push_back({e.t[f].x(), e.t[f].y()});
+  m.ambiguities = Join(e.AmbiguityStrings());
+  const auto F = static_cast<Eigen::Index>(s.utimes.size());
+  if (s.angle.size() == F && s.t.cols() == F) {
+    for (Eigen::Index f = 0; f < F; ++f) {
+      m.frame_utimes.push_back(s.utimes[static_cast<std::size_t>(f)]);
+      m.angle.push_back(s.angle[f]);
+      m.t.push_back({s.t(0, f), s.t(1, f)});
     }
   }
   m.num_frames = static_cast<int32_t>(m.frame_utimes.size());
   for (int i = 0; i < 3; ++i) {
-    m.axis[i] = e.axis(i);
-    for (int j = 0; j < 2; ++j) m.plane_basis[i][j] = e.plane_basis(i, j);
+    m.axis[i] = s.axis(i);
+    for (int j = 0; j < 2; ++j) m.plane_basis[i][j] = s.plane_basis(i, j);
   }
   // Cameras: the accumulated rig estimate when this window was merged into it, else the window's own.
-  std::vector<PlanarCamera> cams;
+  std::vector<planar::PlanarCameraSolution> cams;
   if (e.ok() && !rig_.empty()) {
     for (const auto& [id, c] : rig_.cameras) cams.push_back(c);
   } else {
-    cams = e.cameras;
+    cams = s.cameras;
   }
-  for (const PlanarCamera& c : cams) {
+  for (const planar::PlanarCameraSolution& c : cams) {
     affine_camera_t a{};
     a.utime = m.utime;
     a.seq = m.seq;
@@ -594,9 +606,10 @@ planar_motion_t Reconstructor::ToMessage(const PlanarEstimate& e, int64_t utime,
       for (int j = 0; j < 4; ++j) a.P[i][j] = c.P(i, j);
     }
     a.rho = c.rho;
-    for (const auto& [id, s] : c.points) {
-      a.point_ids.push_back(id);
-      a.points.push_back({s.x(), s.y(), s.z()});
+    for (std::size_t n = 0; n < c.point_ids.size(); ++n) {
+      const Eigen::Vector3d p = c.points.col(static_cast<Eigen::Index>(n));
+      a.point_ids.push_back(c.point_ids[n]);
+      a.points.push_back({p.x(), p.y(), p.z()});
     }
     a.num_points = static_cast<int32_t>(a.point_ids.size());
     m.cameras.push_back(std::move(a));
@@ -702,23 +715,19 @@ void Reconstructor::Finish(bool solve_pending) {
   sink_->OnStatus(MakeStatus("stopping"));
 }
 
-PlanarEstimate Reconstructor::RigEstimate() const {
-  PlanarEstimate e;
+planar::PlanarResult Reconstructor::RigEstimate() const {
+  planar::PlanarResult e;
   if (rig_.empty()) {
     if (last_window_) {
-      e.status = last_window_->status;
-      e.status_name = last_window_->status_name;
-      e.message = last_window_->message;
+      e = planar::FailedPlanarResult(last_window_->status, last_window_->message);
     } else {
-      e.status = -1;
-      e.status_name = "NO_WINDOW";
-      e.message = "no window was solved (" + std::to_string(stats_.synced_frames) + " synchronised frames, window " +
-                  std::to_string(rig_cfg_.reconstruct.window) + ")";
+      e = planar::FailedPlanarResult(planar::PlanarMotionStatus::kNoWindow,
+                                     "no window was solved (" + std::to_string(stats_.synced_frames) +
+                                         " synchronised frames, window " + std::to_string(rig_cfg_.reconstruct.window) + ")");
     }
     return e;
   }
-  e.status = 0;
-  e.status_name = "OK";
+  e.status = planar::PlanarMotionStatus::kOk;
   e.message = std::to_string(rig_.windows_merged) + " windows merged of " + std::to_string(stats_.windows) +
               " solved; trajectory from the accumulated cameras";
   if (last_ok_window_) {
@@ -728,12 +737,15 @@ PlanarEstimate Reconstructor::RigEstimate() const {
     e.trig_conditioning = last_ok_window_->trig_conditioning;
     e.dropped_points = last_ok_window_->dropped_points;
   }
-  for (const FramePose& p : trajectory_) {
-    e.utimes.push_back(p.utime);
-    e.angles.push_back(p.angle);
-    e.t.push_back(p.t);
+  planar::PlanarMotionSolution& s = e.solution;  // axis frame (continuity.h)
+  s.angle.resize(static_cast<Eigen::Index>(trajectory_.size()));
+  s.t.resize(2, static_cast<Eigen::Index>(trajectory_.size()));
+  for (std::size_t f = 0; f < trajectory_.size(); ++f) {
+    s.utimes.push_back(trajectory_[f].utime);
+    s.angle[static_cast<Eigen::Index>(f)] = trajectory_[f].angle;
+    s.t.col(static_cast<Eigen::Index>(f)) = trajectory_[f].t;
   }
-  for (const auto& [id, c] : rig_.cameras) e.cameras.push_back(c);
+  for (const auto& [id, c] : rig_.cameras) s.cameras.push_back(c);
   e.rms_px = traj_obs_ > 0 ? std::sqrt(traj_sq_sum_ / static_cast<double>(traj_obs_)) : 0.0;
   double total = 0;
   for (double ms : stats_.solve_ms) total += ms;
@@ -741,38 +753,11 @@ PlanarEstimate Reconstructor::RigEstimate() const {
   return e;
 }
 
-std::string PlanarResultJson(const PlanarEstimate& e, bool zero_times) {
-  using Json = nlohmann::ordered_json;
-  Json j;
-  j["format"] = "rigrecon.planar_result/1";
-  j["status"] = e.status_name;
-  j["message"] = e.message;
-  j["ambiguities"] = e.ambiguities;
-  j["axis"] = {e.axis.x(), e.axis.y(), e.axis.z()};
-  j["plane_basis"] = Json::array();
-  for (int i = 0; i < 3; ++i) j["plane_basis"].push_back({e.plane_basis(i, 0), e.plane_basis(i, 1)});
-  j["frames"] = Json::array();
-  for (std::size_t f = 0; f < e.utimes.size() && f < e.angles.size() && f < e.t.size(); ++f) {
-    j["frames"].push_back({{"utime", e.utimes[f]}, {"angle", e.angles[f]}, {"t", {e.t[f].x(), e.t[f].y()}}});
-  }
-  j["cameras"] = Json::array();
-  for (const PlanarCamera& c : e.cameras) {
-    Json cj;
-    cj["id"] = c.id;
-    cj["P"] = Json::array();
-    for (int r = 0; r < 2; ++r) cj["P"].push_back({c.P(r, 0), c.P(r, 1), c.P(r, 2), c.P(r, 3)});
-    cj["rho"] = c.rho;
-    cj["points"] = Json::object();
-    for (const auto& [id, s] : c.points) cj["points"][id] = {s.x(), s.y(), s.z()};
-    j["cameras"].push_back(cj);
-  }
-  j["rms_px"] = e.rms_px;
-  j["rms_closed_form_px"] = e.rms_closed_form_px;
-  j["singular_values"] = e.singular_values;
-  j["trig_conditioning"] = e.trig_conditioning;
-  j["dropped_points"] = e.dropped_points;
-  j["solve_time_ms"] = zero_times ? 0.0 : e.solve_time_ms;
-  return j.dump(1) + "\n";
+std::string PlanarResultJson(const planar::PlanarResult& e, bool zero_times) {
+  if (!zero_times) return planar::PlanarResultToJson(e) + "\n";
+  planar::PlanarResult copy = e;
+  copy.solve_time_ms = 0.0;
+  return planar::PlanarResultToJson(copy) + "\n";
 }
 
 }  // namespace rigrecon::reconstruct

@@ -63,7 +63,7 @@ struct ReconstructorOptions {
   int64_t backwards_tolerance_us = 200'000;  // validator: how late (out of order) a frame may arrive
   int64_t max_trajectory_frames = 0;     // 0 = keep the whole trajectory (about 50 B per synchronised frame)
   bool warm_start = true;                // refine each window from the rig estimate once there is one
-                                         // (PlanarSolveOptions::initial); the closed form still runs
+                                         // (planar::PlanarPipelineOptions::initial); the closed form still runs
   double live_refine_budget_ms = 25.0;   // async only: wall-clock budget of a window's refinement (the
                                          // closed form, ~5 ms, is not cut); keeps live latency bounded
   bool async_solve = false;              // live: solve on two worker threads (planar, reference plane) so that
@@ -128,14 +128,14 @@ class Reconstructor {
   void Finish(bool solve_pending = true);
 
   // The accumulated rig estimate and the whole trajectory in the rigrecon.planar_result/1 layout.
-  PlanarEstimate RigEstimate() const;
+  planar::PlanarResult RigEstimate() const;
   const RigModel& rig_model() const { return rig_; }
   const std::vector<FramePose>& trajectory() const { return trajectory_; }
   const ReconstructorStats& stats() const { return stats_; }
   const sync::FrameSynchronizer& synchronizer() const { return sync_; }
   std::string state() const;
   reconstruct_status_t MakeStatus(const std::string& state);
-  std::optional<PlanarEstimate> last_window() const { return last_window_; }
+  std::optional<planar::PlanarResult> last_window() const { return last_window_; }
 
  private:
   struct PlanarJob;
@@ -151,7 +151,7 @@ class Reconstructor {
   void ExecuteRefplane(RefplaneJob* job);
   void CompleteRefplane(RefplaneJob* job);
   void UpdateTrajectory();
-  planar_motion_t ToMessage(const PlanarEstimate& e, int64_t utime, double spread, double latency_ms, double solve_ms);
+  planar_motion_t ToMessage(const planar::PlanarResult& e, int64_t utime, double spread, double latency_ms, double solve_ms);
   int64_t Now() const { return clock_ ? clock_() : 0; }
 
   config::RigConfig rig_cfg_;
@@ -176,8 +176,8 @@ class Reconstructor {
   int64_t trajectory_until_ = 0;     // rig utime of the newest frame with a pose
   double traj_sq_sum_ = 0;
   int64_t traj_obs_ = 0;
-  std::optional<PlanarEstimate> last_window_;
-  std::optional<PlanarEstimate> last_ok_window_;
+  std::optional<planar::PlanarResult> last_window_;
+  std::optional<planar::PlanarResult> last_ok_window_;
   std::string last_planar_status_ = "";
   std::string last_refplane_status_ = "";
   std::string last_missing_cameras_;
@@ -197,6 +197,6 @@ class Reconstructor {
 };
 
 // rigrecon.planar_result/1 JSON text (docs/formats.md); with `zero_times` the wall-clock solve time is 0.
-std::string PlanarResultJson(const PlanarEstimate& e, bool zero_times);
+std::string PlanarResultJson(const planar::PlanarResult& e, bool zero_times);
 
 }  // namespace rigrecon::reconstruct

@@ -35,7 +35,7 @@ std::vector<Event> ToEvents(const std::vector<testing::LogEvent>& in) {
 
 struct Run {
   MemorySink sink;
-  PlanarEstimate estimate;
+  planar::PlanarResult estimate;
   ReconstructorStats stats;
   std::vector<std::pair<std::string, int64_t>> rejects;
 };
@@ -59,11 +59,11 @@ std::unique_ptr<Run> RunPipeline(const SyntheticRig& rig, const config::RigConfi
 RigModel TruthModel(const SyntheticRig& rig) {
   RigModel m;
   for (int k = 0; k < rig.options().num_cameras; ++k) {
-    PlanarCamera c;
+    planar::PlanarCameraSolution c;
     c.id = rig.CameraId(k);
     c.P = rig.P(k);
     c.rho = rig.P(k).row(0).leftCols<3>().norm();
-    c.points = rig.object_points();
+    for (const auto& [id, s] : rig.object_points()) c.SetPoint(id, s);
     m.cameras[c.id] = c;
   }
   m.windows_merged = 1;
@@ -78,38 +78,40 @@ struct TrajectoryError {
 };
 
 // Aligns the estimate (cameras, points, trajectory) to the truth with one gauge transform (A.9) and measures.
-TrajectoryError Score(const SyntheticRig& rig, const PlanarEstimate& est) {
+// Trajectory errors of `s` after the alignment `al` to the truth.
+void AddTrajectoryErrors(const SyntheticRig& rig, planar::PlanarMotionSolution s, const planar::PlanarAlignment& al,
+                         TrajectoryError* err) {
+  planar::ApplyGauge(al.gauge, &s);
+  for (std::size_t f = 0; f < s.utimes.size(); ++f) {
+    const auto fi = static_cast<Eigen::Index>(f);
+    err->max_angle = std::max(err->max_angle, std::abs(std::remainder(s.angle[fi] - rig.Angle(s.utimes[f]), 2 * M_PI)));
+    err->max_t = std::max(err->max_t, (s.t.col(fi) - rig.Translation(s.utimes[f])).norm());
+  }
+  err->frames += s.utimes.size();
+}
+
+TrajectoryError Score(const SyntheticRig& rig, const planar::PlanarResult& est) {
   TrajectoryError err;
-  const RigAlignment al = AlignToRig(est, TruthModel(rig));
+  const planar::PlanarAlignment al = planar::AlignToReference(est.solution, TruthModel(rig).cameras);
   EXPECT_TRUE(al.ok) << al.message;
   if (!al.ok) return err;
   err.camera_rel = al.camera_rel_error;
-  const PlanarEstimate a = ApplyAlignment(est, al);
-  for (std::size_t f = 0; f < a.utimes.size(); ++f) {
-    err.max_angle = std::max(err.max_angle, std::abs(std::remainder(a.angles[f] - rig.Angle(a.utimes[f]), 2 * M_PI)));
-    err.max_t = std::max(err.max_t, (a.t[f] - rig.Translation(a.utimes[f])).norm());
-  }
-  err.frames = a.utimes.size();
+  AddTrajectoryErrors(rig, est.solution, al, &err);
   return err;
 }
 
 // The published windows, expressed with the gauge that maps the final estimate to the truth.
-TrajectoryError ScoreWindows(const SyntheticRig& rig, const PlanarEstimate& est, const std::vector<planar_motion_t>& msgs) {
+TrajectoryError ScoreWindows(const SyntheticRig& rig, const planar::PlanarResult& est, const std::vector<planar_motion_t>& msgs) {
   TrajectoryError err;
-  const RigAlignment al = AlignToRig(est, TruthModel(rig));
+  const planar::PlanarAlignment al = planar::AlignToReference(est.solution, TruthModel(rig).cameras);
   for (const auto& m : msgs) {
     if (m.status != 0) continue;
-    PlanarEstimate w = est;
+    planar::PlanarMotionSolution w = est.solution;
     w.utimes = m.frame_utimes;
-    w.angles = m.angle;
-    w.t.clear();
-    for (const auto& t : m.t) w.t.emplace_back(t[0], t[1]);
-    const PlanarEstimate a = ApplyAlignment(w, al);
-    for (std::size_t f = 0; f < a.utimes.size(); ++f) {
-      err.max_angle = std::max(err.max_angle, std::abs(std::remainder(a.angles[f] - rig.Angle(a.utimes[f]), 2 * M_PI)));
-      err.max_t = std::max(err.max_t, (a.t[f] - rig.Translation(a.utimes[f])).norm());
-    }
-    err.frames += a.utimes.size();
+    w.angle = Eigen::Map<const Eigen::VectorXd>(m.angle.data(), static_cast<Eigen::Index>(m.angle.size()));
+    w.t.resize(2, static_cast<Eigen::Index>(m.t.size()));
+    for (std::size_t f = 0; f < m.t.size(); ++f) w.t.col(static_cast<Eigen::Index>(f)) = Eigen::Vector2d(m.t[f][0], m.t[f][1]);
+    AddTrajectoryErrors(rig, w, al, &err);
   }
   return err;
 }
@@ -119,7 +121,7 @@ TEST(Reconstructor, NoiseFreeRunIsContinuousInOneRigFrame) {
   so.duration_s = 10;
   SyntheticRig rig(so);
   const auto run = RunPipeline(rig, rig.Config(30, 10), ToEvents(rig.Events()));
-  ASSERT_EQ(run->estimate.status_name, "OK");
+  ASSERT_EQ(run->estimate.status, planar::PlanarMotionStatus::kOk);
   // 10 s at 30 Hz: ~299 synchronised frames; windows from frame 30 on, every 10.
   EXPECT_GE(run->stats.synced_frames, 295);
   EXPECT_GE(run->stats.windows, 26);
@@ -225,7 +227,7 @@ TEST(Reconstructor, CameraRestartDegradesThenRecoversWithinOneWindow) {
   const TrajectoryError e = Score(rig, run->estimate);
   EXPECT_LT(e.max_angle, 2e-3);
   EXPECT_LT(e.max_t, 1e-3);
-  EXPECT_EQ(run->estimate.cameras.size(), 4u);
+  EXPECT_EQ(run->estimate.solution.cameras.size(), 4u);
 }
 
 TEST(Reconstructor, TenPercentDroppedFrames) {
@@ -346,8 +348,8 @@ TEST(Reconstructor, GarbageOnTagsChannelsIsRejectedAndCounted) {
   EXPECT_EQ(in_status, total);
   // The results are those of the clean stream.
   ASSERT_EQ(run->sink.planar.size(), clean->sink.planar.size());
-  EXPECT_EQ(run->estimate.utimes, clean->estimate.utimes);
-  EXPECT_EQ(run->estimate.angles, clean->estimate.angles);
+  EXPECT_EQ(run->estimate.solution.utimes, clean->estimate.solution.utimes);
+  EXPECT_EQ(run->estimate.solution.angle, clean->estimate.solution.angle);
   // Bounded memory: the 2e9-length string and the 2 MB datagrams allocated nothing lasting.
   EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 100 * 1024);  // KiB
   std::printf("rejected: garbage %d truncated %d oversized %d bomb %d unknown %d mismatch %d; maxrss +%ld KiB\n",
@@ -399,7 +401,7 @@ TEST(Reconstructor, AsyncSolvingGivesTheInlineResultsWhenNothingIsSuperseded) {
 class BlockingSolver : public PlanarSolver {
  public:
   explicit BlockingSolver(PlanarSolver* inner) : inner_(inner) {}
-  PlanarEstimate Solve(const io::Observations& obs, const PlanarSolveOptions& options) override {
+  planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) override {
     std::unique_lock<std::mutex> lock(mu_);
     ++entered_;
     cv_.notify_all();

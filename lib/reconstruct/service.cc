@@ -129,8 +129,8 @@ ReplaySummary RunReplay(const config::RigConfig& rig, const ReplayOptions& optio
     rec.Tick();
   }
   rec.Finish();
-  const PlanarEstimate est = rec.RigEstimate();
-  summary.final_status = est.status_name;
+  const planar::PlanarResult est = rec.RigEstimate();
+  summary.final_status = planar::StatusName(est.status);
   if (!options.out_json.empty()) io::WriteTextFile(options.out_json, PlanarResultJson(est, options.deterministic));
   return summary;
 }
@@ -182,7 +182,7 @@ int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolv
   }
   rec.Finish(/*solve_pending=*/false);
   close(sfd);
-  const PlanarEstimate est = rec.RigEstimate();
+  const planar::PlanarResult est = rec.RigEstimate();
   std::vector<double> solve = rec.stats().solve_ms;
   std::sort(solve.begin(), solve.end());
   auto pct = [&](double p) {
@@ -192,7 +192,7 @@ int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolv
             "solves ({} skipped busy), final estimate {}; latency exposure->publish p50 {:.1f} ms p99 {:.1f} ms; "
             "window time p50 {:.1f} ms p99 {:.1f} ms",
             rec.stats().synced_frames, rec.stats().windows, rec.stats().windows_ok, rec.stats().windows_superseded,
-            rec.stats().refplane_solves, rec.stats().refplane_skipped, est.status_name,
+            rec.stats().refplane_solves, rec.stats().refplane_skipped, planar::StatusName(est.status),
             rec.stats().latency_ms.Percentile(50), rec.stats().latency_ms.Percentile(99), pct(50), pct(99));
   if (!options.out_json.empty()) {
     io::WriteTextFile(options.out_json, PlanarResultJson(est, false));

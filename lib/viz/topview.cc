@@ -69,43 +69,15 @@ const cv::Scalar kTruth(40, 150, 40), kEstimate(30, 30, 220), kGrid(225, 225, 22
 
 }  // namespace
 
-PlanarTrack ReadPlanarTrack(const std::string& path) {
-  using io::Json;
-  const Json j = io::ParseJson(io::ReadTextFile(path), path);
-  io::RequireFormat(j, "rigrecon.planar_result/1", path);
-  PlanarTrack r;
-  r.status = j.value("status", std::string("?"));
-  r.plane_basis << 1, 0, 0, 1, 0, 0;
-  if (j.contains("axis")) r.axis = io::JsonToVector(j["axis"], 3, path + ": axis");
-  if (j.contains("plane_basis")) r.plane_basis = io::JsonToMatrix(j["plane_basis"], 3, 2, path + ": plane_basis");
-  const Json empty = Json::array();
-  const Json& frames = j.contains("frames") ? j["frames"] : empty;
-  for (const auto& f : frames) {
-    r.utimes.push_back(f.value("utime", int64_t{0}));
-    r.angles.push_back(f.value("angle", 0.0));
-    r.t.push_back(io::JsonToVector(f.at("t"), 2, path + ": frame t"));
-  }
-  const Json& cameras = j.contains("cameras") ? j["cameras"] : empty;
-  for (const auto& c : cameras) {
-    PlanarTrack::Camera cam;
-    cam.id = c.value("id", std::string());
-    cam.P = io::JsonToMatrix(c.at("P"), 2, 4, path + ": camera P");
-    if (c.contains("points")) {
-      for (const auto& [id, p] : c["points"].items()) cam.points[id] = io::JsonToVector(p, 3, path + ": point");
-    }
-    r.cameras.push_back(std::move(cam));
-  }
-  return r;
-}
-
-TopViewStats RenderTopView(const PlanarTrack& est, const io::GroundTruth* truth, const TopViewOptions& options,
-                           const std::string& png_path) {
+TopViewStats RenderTopView(const planar::PlanarResult& result, const io::GroundTruth* truth,
+                           const TopViewOptions& options, const std::string& png_path) {
   TopViewStats stats;
+  const planar::PlanarMotionSolution& est = result.solution;
   const Eigen::Matrix<double, 3, 2> V = est.plane_basis;
   // Object points the estimate knows (first camera that has an id wins).
   std::map<std::string, Vector3d> est_points;
   for (const auto& c : est.cameras)
-    for (const auto& [id, p] : c.points) est_points.emplace(id, p);
+    for (std::size_t n = 0; n < c.point_ids.size(); ++n) est_points.emplace(c.point_ids[n], c.points.col(static_cast<Eigen::Index>(n)));
   std::vector<std::string> common;
   if (truth != nullptr) {
     for (const auto& [id, p] : est_points)
@@ -118,8 +90,8 @@ TopViewStats RenderTopView(const PlanarTrack& est, const io::GroundTruth* truth,
   for (const auto& id : common) s_est += est_points.count(id) ? est_points.at(id) : Vector3d::Zero();
   if (!common.empty()) s_est /= static_cast<double>(common.size());
   std::vector<Vector2d> track_est;
-  for (std::size_t f = 0; f < est.t.size(); ++f) {
-    track_est.push_back(V.transpose() * (AxisAngle(est.axis, est.angles[f]) * s_est + V * est.t[f]));
+  for (Eigen::Index f = 0; f < est.t.cols(); ++f) {
+    track_est.push_back(V.transpose() * (AxisAngle(est.axis, est.angle[f]) * s_est + V * est.t.col(f)));
   }
   // Truth centroid track at the estimate's times (linear interpolation between truth frames).
   std::vector<Vector2d> track_truth_all, src, dst;
@@ -252,7 +224,8 @@ TopViewStats RenderTopView(const PlanarTrack& est, const io::GroundTruth* truth,
     y += 20;
   };
   text(options.title.empty() ? "rigrecon top view (motion plane)" : options.title, kText);
-  text("estimate (" + est.status + ", " + std::to_string(est.t.size()) + " frames)", kEstimate);
+  text("estimate (" + std::string(planar::StatusName(result.status)) + ", " + std::to_string(est.t.cols()) + " frames)",
+       kEstimate);
   if (truth) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "ground truth; trajectory RMS %.4g %s after 2-D similarity%s", stats.trajectory_rms,
@@ -267,11 +240,12 @@ TopViewStats RenderTopView(const PlanarTrack& est, const io::GroundTruth* truth,
   return stats;
 }
 
-void WritePly(const PlanarTrack& est, const std::string& ply_path) {
+void WritePly(const planar::PlanarResult& result, const std::string& ply_path) {
+  const planar::PlanarMotionSolution& est = result.solution;
   static const unsigned char kColors[8][3] = {{230, 25, 75}, {60, 180, 75}, {0, 130, 200}, {245, 130, 48},
                                               {145, 30, 180}, {70, 240, 240}, {240, 50, 230}, {128, 128, 0}};
   std::size_t n = 0;
-  for (const auto& c : est.cameras) n += c.points.size();
+  for (const auto& c : est.cameras) n += c.point_ids.size();
   std::ofstream out(ply_path);
   if (!out) throw InputError("cannot write '" + ply_path + "'");
   out << "ply\nformat ascii 1.0\ncomment rigrecon planar reconstruction: object points (object frame), one colour per camera\n"
@@ -280,7 +254,8 @@ void WritePly(const PlanarTrack& est, const std::string& ply_path) {
   std::size_t k = 0;
   for (const auto& c : est.cameras) {
     const unsigned char* col = kColors[k++ % 8];
-    for (const auto& [id, p] : c.points) {
+    for (Eigen::Index i = 0; i < c.points.cols(); ++i) {
+      const Vector3d p = c.points.col(i);
       out << p.x() << " " << p.y() << " " << p.z() << " " << int(col[0]) << " " << int(col[1]) << " " << int(col[2]) << "\n";
     }
   }

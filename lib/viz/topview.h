@@ -6,34 +6,16 @@
 #pragma once
 
 #include <map>
-#include <optional>
 #include <string>
-#include <vector>
 
 #include <Eigen/Core>
 
 #include "io/groundtruth.h"
+#include "planar/planar_pipeline.h"
 
 namespace rigrecon::viz {
 
-// The parts of a `rigrecon.planar_result/1` file (docs/formats.md) that the plot needs.
-struct PlanarTrack {
-  std::string status;
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
-  Eigen::Matrix<double, 3, 2> plane_basis;
-  std::vector<int64_t> utimes;
-  std::vector<double> angles;
-  std::vector<Eigen::Vector2d> t;
-  struct Camera {
-    std::string id;
-    Eigen::Matrix<double, 2, 4> P;
-    std::map<std::string, Eigen::Vector3d> points;  // object frame
-  };
-  std::vector<Camera> cameras;
-};
-
-PlanarTrack ReadPlanarTrack(const std::string& path);  // throws InputError
-
+// The estimate is a planar result (planar_pipeline.h), read with planar::ReadPlanarResult.
 struct TopViewOptions {
   int size_px = 900;
   std::string title;
@@ -51,10 +33,10 @@ struct TopViewStats {
 };
 
 // Renders the PNG; returns the fit statistics. Throws InputError if the file cannot be written.
-TopViewStats RenderTopView(const PlanarTrack& est, const io::GroundTruth* truth, const TopViewOptions& options,
+TopViewStats RenderTopView(const planar::PlanarResult& est, const io::GroundTruth* truth, const TopViewOptions& options,
                            const std::string& png_path);
 
 // Object points of every camera (object frame), coloured per camera, as ASCII PLY.
-void WritePly(const PlanarTrack& est, const std::string& ply_path);
+void WritePly(const planar::PlanarResult& est, const std::string& ply_path);
 
 }  // namespace rigrecon::viz

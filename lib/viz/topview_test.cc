@@ -9,6 +9,7 @@
 
 #include "common/check.h"
 #include "io/json_util.h"
+#include "planar/planar_result_io.h"
 #include "viz/topview.h"
 
 namespace rigrecon::viz {
@@ -79,7 +80,7 @@ TEST(TopView, FitsTheGaugeAndWritesFiles) {
     const fs::path dir = fs::temp_directory_path() / ("rigrecon_viz_test_" + std::to_string(mirror));
     fs::create_directories(dir);
     io::WriteTextFile((dir / "r.json").string(), fx.est.dump());
-    const PlanarTrack track = ReadPlanarTrack((dir / "r.json").string());
+    const planar::PlanarResult track = planar::ReadPlanarResult((dir / "r.json").string());
     const TopViewStats st = RenderTopView(track, &fx.gt, {}, (dir / "top.png").string());
     EXPECT_EQ(st.frames_compared, 50);
     EXPECT_LT(st.trajectory_rms, 1e-9);
@@ -99,7 +100,7 @@ TEST(TopView, FitsTheGaugeAndWritesFiles) {
 TEST(TopView, RejectsOtherFormats) {
   const fs::path p = fs::temp_directory_path() / "rigrecon_viz_bad.json";
   io::WriteTextFile(p.string(), R"({"format":"rigrecon.observations/1"})");
-  EXPECT_THROW(ReadPlanarTrack(p.string()), InputError);
+  EXPECT_THROW(planar::ReadPlanarResult(p.string()), InputError);
   fs::remove(p);
 }
 

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "planar/planar_eval.h"
+#include "planar/planar_alignment.h"
 #include "reconstruct/reconstructor.h"
 #include "reconstruct/service.h"
 #include "reconstruct/testing/synthetic_rig.h"
@@ -14,51 +14,29 @@
 namespace rigrecon::reconstruct {
 namespace {
 
-planar::PlanarMotionSolution ToSolution(const PlanarEstimate& e) {
+planar::PlanarMotionSolution Truth(const testing::SyntheticRig& rig, const std::vector<int64_t>& utimes) {
   planar::PlanarMotionSolution s;
-  s.utimes = e.utimes;
-  s.angle = Eigen::Map<const Eigen::VectorXd>(e.angles.data(), static_cast<Eigen::Index>(e.angles.size()));
-  s.t.resize(2, static_cast<Eigen::Index>(e.t.size()));
-  for (std::size_t f = 0; f < e.t.size(); ++f) s.t.col(static_cast<Eigen::Index>(f)) = e.t[f];
-  s.axis = e.axis;
-  s.plane_basis = e.plane_basis;
-  for (const PlanarCamera& c : e.cameras) {
-    planar::PlanarCameraSolution pc;
-    pc.id = c.id;
-    pc.P = c.P;
-    pc.rho = c.rho;
-    pc.points.resize(3, static_cast<Eigen::Index>(c.points.size()));
-    Eigen::Index n = 0;
-    for (const auto& [id, x] : c.points) {
-      pc.point_ids.push_back(id);
-      pc.points.col(n++) = x;
-    }
-    s.cameras.push_back(pc);
+  s.utimes = utimes;
+  s.angle.resize(static_cast<Eigen::Index>(utimes.size()));
+  s.t.resize(2, static_cast<Eigen::Index>(utimes.size()));
+  for (std::size_t f = 0; f < utimes.size(); ++f) {
+    s.angle[static_cast<Eigen::Index>(f)] = rig.Angle(utimes[f]);
+    s.t.col(static_cast<Eigen::Index>(f)) = rig.Translation(utimes[f]);
+  }
+  for (int k = 0; k < rig.options().num_cameras; ++k) {
+    planar::PlanarCameraSolution c;
+    c.id = rig.CameraId(k);
+    c.P = rig.P(k);
+    c.rho = rig.P(k).row(0).leftCols<3>().norm();
+    for (const auto& [id, x] : rig.object_points()) c.SetPoint(id, x);
+    s.cameras.push_back(c);
   }
   return s;
 }
 
-planar::PlanarMotionSolution Truth(const testing::SyntheticRig& rig, const std::vector<int64_t>& utimes) {
-  PlanarEstimate e;
-  for (int64_t t : utimes) {
-    e.utimes.push_back(t);
-    e.angles.push_back(rig.Angle(t));
-    e.t.push_back(rig.Translation(t));
-  }
-  for (int k = 0; k < rig.options().num_cameras; ++k) {
-    PlanarCamera c;
-    c.id = rig.CameraId(k);
-    c.P = rig.P(k);
-    c.rho = rig.P(k).row(0).leftCols<3>().norm();
-    c.points = rig.object_points();
-    e.cameras.push_back(c);
-  }
-  return ToSolution(e);
-}
-
 struct Result {
   MemorySink sink;
-  PlanarEstimate estimate;
+  planar::PlanarResult estimate;
   ReconstructorStats stats;
 };
 
@@ -84,20 +62,21 @@ TEST(RealSolvers, NoiseFreeRunRecoversCamerasAndTrajectory) {
   so.duration_s = 10;
   testing::SyntheticRig rig(so);
   const Result r = RunService(rig, rig.Config(30, 10));
-  ASSERT_EQ(r.estimate.status_name, "OK") << r.estimate.message;
-  const planar::PlanarErrors err = planar::EvaluatePlanarSolution(ToSolution(r.estimate), Truth(rig, r.estimate.utimes));
+  ASSERT_TRUE(r.estimate.ok()) << r.estimate.message;
+  const planar::PlanarErrors err =
+      planar::EvaluatePlanarSolution(r.estimate.solution, Truth(rig, r.estimate.solution.utimes));
   ASSERT_TRUE(err.valid) << err.message;
   std::printf("real solvers, noise-free: %ld windows (%ld OK, %ld merged, %ld re-anchored), %zu poses: "
               "angle max %.2e rad, t_rel %.2e, camera_rel %.2e, points_rel %.2e, trajectory RMS %.4f px\n",
               static_cast<long>(r.stats.windows), static_cast<long>(r.stats.windows_ok),
-              static_cast<long>(r.stats.windows_merged), static_cast<long>(r.stats.reanchored), r.estimate.utimes.size(),
+              static_cast<long>(r.stats.windows_merged), static_cast<long>(r.stats.reanchored), r.estimate.solution.utimes.size(),
               err.angle_max_rad, err.t_rel, err.camera_rel, err.points_rel, r.estimate.rms_px);
   // Error left: linear interpolation of the tracks between non-triggered exposures, and the early windows.
   EXPECT_LT(err.angle_max_rad, 0.02);
   EXPECT_LT(err.t_rel, 0.02);
   EXPECT_LT(err.camera_rel, 0.01);
   EXPECT_LT(r.estimate.rms_px, 0.5);
-  EXPECT_GE(r.estimate.utimes.size(), 200u);
+  EXPECT_GE(r.estimate.solution.utimes.size(), 200u);
   // Statuses other than OK are published (the first windows, before the motion spans rank 5).
   int not_ok = 0;
   for (const auto& m : r.sink.planar) not_ok += m.status != 0;

@@ -7,6 +7,7 @@
 #include "common/check.h"
 #include "io/groundtruth.h"
 #include "io/json_util.h"
+#include "planar/planar_result_io.h"
 #include "viz/topview.h"
 
 int main(int argc, char** argv) {
@@ -23,7 +24,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (out.empty() && ply.empty()) throw rigrecon::InputError("nothing to do: give --out and/or --ply");
-    const rigrecon::viz::PlanarTrack est = rigrecon::viz::ReadPlanarTrack(result);
+    const rigrecon::planar::PlanarResult est = rigrecon::planar::ReadPlanarResult(result);
     std::optional<rigrecon::io::GroundTruth> truth;
     if (!truth_path.empty()) truth = rigrecon::io::ReadGroundTruth(truth_path);
     if (!out.empty()) {

@@ -270,19 +270,27 @@ std::vector<LogEvent> ReadLog(const std::string& path) {
   return out;
 }
 
-PlanarEstimate OracleSolver::Solve(const io::Observations& obs, const PlanarSolveOptions&) {
+planar::PlanarResult OracleSolver::Solve(const io::Observations& obs, const planar::PlanarPipelineOptions&) {
   ++calls_;
-  PlanarEstimate e;
+  planar::PlanarResult e;
+  std::vector<int64_t> utimes;
+  std::vector<double> angles;
+  std::vector<Eigen::Vector2d> ts;
+  struct Camera {
+    std::string id;
+    Eigen::Matrix<double, 2, 4> P = Eigen::Matrix<double, 2, 4>::Zero();
+    double rho = 0;
+    std::map<std::string, Eigen::Vector3d> points;
+  };
   std::set<int64_t> times;
   for (const auto& f : obs.frames) times.insert(f.utime);
   if (times.size() < 14) {
-    e.status = 1;
-    e.status_name = "TOO_FEW_FRAMES";
-    e.message = std::to_string(times.size()) + " frames; the trigonometric step needs 14 (MATH A.2)";
-    return e;
+    return planar::FailedPlanarResult(planar::PlanarMotionStatus::kTooFewFrames,
+                                      std::to_string(times.size()) + " frames; the trigonometric step needs 14 (MATH A.2)");
   }
+  e.status = planar::PlanarMotionStatus::kOk;
   e.message = "oracle";
-  e.ambiguities = {"axis_translation_per_camera"};
+  e.ambiguities = {{planar::PlanarAmbiguity::kAxisTranslationPerCamera, ""}};
   // Random gauge (MATH A.9), written as the window -> rig map of continuity.h and inverted here.
   std::mt19937_64 rng(static_cast<uint64_t>(*times.begin()));
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -303,11 +311,11 @@ PlanarEstimate OracleSolver::Solve(const io::Observations& obs, const PlanarSolv
   G3(2, 2) = sig;
   const Eigen::Matrix3d G3inv = G3.inverse();
   for (int64_t t : times) {
-    e.utimes.push_back(t);
+    utimes.push_back(t);
     const double a_rig = rig_->Angle(t);
     const double a_win = eps * (a_rig + psi);
-    e.angles.push_back(std::atan2(std::sin(a_win), std::cos(a_win)));
-    e.t.push_back(M.inverse() * (rig_->Translation(t) - dP + Rot2(a_rig) * dS));
+    angles.push_back(std::atan2(std::sin(a_win), std::cos(a_win)));
+    ts.push_back(M.inverse() * (rig_->Translation(t) - dP + Rot2(a_rig) * dS));
   }
   double sq = 0;
   int n = 0;
@@ -318,7 +326,7 @@ PlanarEstimate OracleSolver::Solve(const io::Observations& obs, const PlanarSolv
     }
     if (k < 0) continue;
     const double gamma = random_gauge_ ? 0.05 * u(rng) : 0.0;
-    PlanarCamera c;
+    Camera c;
     c.id = cam.id;
     const Eigen::Matrix<double, 2, 3> C = rig_->P(k).leftCols<3>();
     c.P.leftCols<3>() = C * G3;
@@ -338,27 +346,36 @@ PlanarEstimate OracleSolver::Solve(const io::Observations& obs, const PlanarSolv
       }
     }
     // Self-check of the gauge algebra: the window's own model reproduces the exact projections.
-    for (std::size_t fi = 0; fi < e.utimes.size(); ++fi) {
+    for (std::size_t fi = 0; fi < utimes.size(); ++fi) {
       for (const auto& [id, s] : c.points) {
-        const Eigen::Vector3d Xw = Rz(e.angles[fi]) * s + Eigen::Vector3d(e.t[fi].x(), e.t[fi].y(), 0);
+        const Eigen::Vector3d Xw = Rz(angles[fi]) * s + Eigen::Vector3d(ts[fi].x(), ts[fi].y(), 0);
         const Eigen::Vector2d x = c.P.leftCols<3>() * Xw + c.P.col(3);
-        const Eigen::Vector2d exact = rig_->Project(k, rig_->object_points().at(id), e.utimes[fi]);
+        const Eigen::Vector2d exact = rig_->Project(k, rig_->object_points().at(id), utimes[fi]);
         max_self_check_px_ = std::max(max_self_check_px_, (x - exact).norm());
       }
     }
     for (const auto& f : obs.frames) {
       if (f.camera != cam.id) continue;
-      const auto it = std::find(e.utimes.begin(), e.utimes.end(), f.utime);
-      const std::size_t fi = static_cast<std::size_t>(it - e.utimes.begin());
+      const auto it = std::find(utimes.begin(), utimes.end(), f.utime);
+      const std::size_t fi = static_cast<std::size_t>(it - utimes.begin());
       for (const auto& [id, x] : f.points) {
         const Eigen::Vector3d& s = c.points.at(id);
-        const Eigen::Vector3d Xw = Rz(e.angles[fi]) * s + Eigen::Vector3d(e.t[fi].x(), e.t[fi].y(), 0);
+        const Eigen::Vector3d Xw = Rz(angles[fi]) * s + Eigen::Vector3d(ts[fi].x(), ts[fi].y(), 0);
         sq += (c.P.leftCols<3>() * Xw + c.P.col(3) - x).squaredNorm();
         ++n;
       }
     }
-    e.cameras.push_back(std::move(c));
+    planar::PlanarCameraSolution pc;
+    pc.id = c.id;
+    pc.P = c.P;
+    pc.rho = c.rho;
+    for (const auto& [id, s] : c.points) pc.SetPoint(id, s);
+    e.solution.cameras.push_back(std::move(pc));
   }
+  e.solution.utimes = utimes;
+  e.solution.angle = Eigen::Map<const Eigen::VectorXd>(angles.data(), static_cast<Eigen::Index>(angles.size()));
+  e.solution.t.resize(2, static_cast<Eigen::Index>(ts.size()));
+  for (std::size_t f = 0; f < ts.size(); ++f) e.solution.t.col(static_cast<Eigen::Index>(f)) = ts[f];
   e.rms_px = n > 0 ? std::sqrt(sq / n) : 0.0;
   e.rms_closed_form_px = e.rms_px;
   return e;

@@ -93,7 +93,7 @@ std::vector<LogEvent> ReadLog(const std::string& path);
 class OracleSolver : public PlanarSolver {
  public:
   explicit OracleSolver(const SyntheticRig* rig, bool random_gauge = true) : rig_(rig), random_gauge_(random_gauge) {}
-  PlanarEstimate Solve(const io::Observations& obs, const PlanarSolveOptions& options) override;
+  planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) override;
   int calls() const { return calls_; }
   double max_self_check_px() const { return max_self_check_px_; }
 

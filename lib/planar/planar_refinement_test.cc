@@ -1,15 +1,15 @@
 // Refinement against the maximum-likelihood value (a refinement started from the ground truth), for widely spread
 // and smooth motion (MATH C.1), and linear growth of the errors with the pixel noise.
-#include "planar/planar_refine.h"
+#include "planar/planar_refinement.h"
 
 #include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
 
-#include "planar/planar_eval.h"
+#include "planar/planar_alignment.h"
 #include "planar/planar_scene.h"
-#include "planar/refine_cost.h"
+#include "planar/planar_refinement_cost.h"
 
 namespace rigrecon::planar {
 namespace {

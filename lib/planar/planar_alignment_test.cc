@@ -1,10 +1,10 @@
-// Continuity across sliding windows: AlignToPrevious maps a new window's solution into the previous window's
-// gauge from the shared static cameras and point ids (MATH A.9).
+// Continuity across sliding windows: AlignToReference maps a new window's solution into the gauge of a previous
+// one (the service's accumulated rig estimate) from the shared static cameras and point ids (docs/math.md §A.9).
 #include <map>
 
 #include <gtest/gtest.h>
 
-#include "planar/planar_eval.h"
+#include "planar/planar_alignment.h"
 #include "planar/planar_scene.h"
 #include "planar/planar_solver.h"
 
@@ -20,6 +20,12 @@ PlanarMotionProblem Window(const PlanarMotionProblem& p, int first, int count) {
     w.cameras.push_back(wc);
   }
   return w;
+}
+
+std::map<std::string, PlanarCameraSolution> Cameras(const PlanarMotionSolution& s) {
+  std::map<std::string, PlanarCameraSolution> out;
+  for (const auto& c : s.cameras) out[c.id] = c;
+  return out;
 }
 
 void ExpectContinuous(const PlanarMotionSolution& a, const PlanarMotionSolution& b, double tol) {
@@ -54,12 +60,46 @@ TEST(PlanarAlign, SlidingWindowsShareOneRigFrame) {
     ASSERT_TRUE(SolvePlanarMotion(Window(scene.problem, 40, 60), {}, &b, &sb)) << sb.message;
     // Before alignment the windows disagree (each has its own gauge: alpha = 0 and t = 0 at its first frame).
     EXPECT_GT(std::abs(std::remainder(b.angle[0] - a.angle[40], 2 * M_PI)), 1e-3);
-    std::string message;
-    PlanarGauge g;
-    ASSERT_TRUE(AlignToPrevious(a, &b, &message, &g)) << message;
+    const PlanarAlignment al = AlignToReference(b, Cameras(a));
+    ASSERT_TRUE(al.ok) << al.message;
+    EXPECT_EQ(al.common_cameras, 3);
+    EXPECT_EQ(al.common_points, 24);
+    if (sigma == 0.0) {
+      EXPECT_LT(al.camera_rel_error, 1e-9);
+    }
+    ApplyGauge(al.gauge, &b);
     ExpectContinuous(a, b, sigma == 0.0 ? 1e-9 : 0.05);
     // The aligned window still reproduces its images.
     EXPECT_NEAR(ReprojectionRms(Window(scene.problem, 40, 60), b), sb.rms_px, 1e-9);
+  }
+}
+
+TEST(PlanarAlign, AnyImagePreservingGaugeIsUndoneExactly) {
+  PlanarSceneOptions o;
+  o.num_cameras = 3;
+  o.num_points_per_camera = 6;
+  const PlanarScene scene = MakePlanarScene(o);
+  PlanarMotionSolution a;
+  PlanarMotionSummary s;
+  ASSERT_TRUE(SolvePlanarMotion(scene.problem, {}, &a, &s)) << s.message;
+  for (int eps : {1, -1}) {
+    PlanarGauge g;  // A.9: a world similarity with the sense of rotation eps, object shift, per-camera axis shifts
+    g.eps = eps;
+    g.phi = 0.7;
+    g.A_S = 1.3 * PlanarRotation(0.4) * Eigen::Vector2d(1.0, eps).asDiagonal();
+    g.d_S = Eigen::Vector2d(0.1, -0.2);
+    g.d_P = Eigen::Vector2d(2.0, 1.0);
+    g.eps_k = {1, 1, 1};
+    g.beta_k = {0.1, -0.2, 0.3};
+    PlanarMotionSolution b = a;
+    ApplyGauge(g, &b);
+    EXPECT_LT(ReprojectionRms(scene.problem, b), 1e-9);  // the images do not see the gauge
+    const PlanarAlignment al = AlignToReference(b, Cameras(a));
+    ASSERT_TRUE(al.ok) << al.message;
+    EXPECT_EQ(al.gauge.eps, eps);
+    EXPECT_NEAR(al.gauge.Scale(), 1.0 / 1.3, 1e-12);
+    ApplyGauge(al.gauge, &b);
+    ExpectContinuous(a, b, 1e-9);
   }
 }
 
@@ -73,15 +113,16 @@ TEST(PlanarAlign, RefusesWithoutSharedCamerasOrPoints) {
   ASSERT_TRUE(SolvePlanarMotion(scene.problem, {}, &a, &s));
   b = a;
   for (auto& c : b.cameras) c.id += "_other";
-  std::string message;
-  const PlanarMotionSolution before = b;
-  EXPECT_FALSE(AlignToPrevious(a, &b, &message));
-  EXPECT_FALSE(message.empty());
-  EXPECT_EQ(b.angle, before.angle);
+  PlanarAlignment al = AlignToReference(b, Cameras(a));
+  EXPECT_FALSE(al.ok);
+  EXPECT_EQ(al.common_cameras, 0);
+  EXPECT_FALSE(al.message.empty());
   b = a;
   for (auto& c : b.cameras)
     for (auto& id : c.point_ids) id += "x";
-  EXPECT_FALSE(AlignToPrevious(a, &b, &message));
+  al = AlignToReference(b, Cameras(a));
+  EXPECT_FALSE(al.ok);
+  EXPECT_EQ(al.common_points, 0);
 }
 
 }  // namespace

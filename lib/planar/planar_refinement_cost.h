@@ -1,4 +1,4 @@
-// Cost functions of the planar refinement (planar_refine.cc), in a header so that the tests can check the
+// Cost functions of the planar refinement (planar_refinement.cc), in a header so that the tests can check the
 // analytic Jacobians against automatic differentiation.
 //
 // Residual of one image point x = (u, v) of camera k at frame f (MATH A.0, scaled orthographic camera):

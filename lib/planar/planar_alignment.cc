@@ -1,11 +1,12 @@
-#include "planar/planar_eval.h"
+#include "planar/planar_alignment.h"
 
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 
 #include <Eigen/Core>
-#include <Eigen/LU>  // 2x2 inverse() / determinant() only
+#include <Eigen/LU>  // 2x2 / 3x3 inverse() and determinant() only
 
 #include "linalg/linalg.h"
 
@@ -30,12 +31,6 @@ int FindId(const std::vector<std::string>& ids, const std::string& id) {
   return -1;
 }
 
-const PlanarCameraSolution* FindCamera(const PlanarMotionSolution& s, const std::string& id) {
-  for (const auto& c : s.cameras)
-    if (c.id == id) return &c;
-  return nullptr;
-}
-
 // Point pairs (estimate camera k, point id) <-> reference (same camera id, same point id; with `any_camera`, a
 // reference camera without the id is searched in every reference camera).
 std::vector<PointPair> MatchPoints(const PlanarMotionSolution& est, const PlanarMotionSolution& ref,
@@ -43,7 +38,7 @@ std::vector<PointPair> MatchPoints(const PlanarMotionSolution& est, const Planar
   std::vector<PointPair> pairs;
   for (std::size_t k = 0; k < est.cameras.size(); ++k) {
     const PlanarCameraSolution& ce = est.cameras[k];
-    const PlanarCameraSolution* cr = FindCamera(ref, ce.id);
+    const PlanarCameraSolution* cr = ref.FindCamera(ce.id);
     for (std::size_t n = 0; n < ce.point_ids.size(); ++n) {
       const Eigen::Vector3d pe = ce.points.col(static_cast<Eigen::Index>(n));
       const int i = cr != nullptr ? FindId(cr->point_ids, ce.point_ids[n]) : -1;
@@ -72,7 +67,7 @@ void PerCameraAxisGauge(const PlanarMotionSolution& est, const PlanarMotionSolut
   g->beta_k.assign(K, 0.0);
   for (std::size_t k = 0; k < K; ++k) {
     const PlanarCameraSolution& ce = est.cameras[k];
-    const PlanarCameraSolution* cr = FindCamera(ref, ce.id);
+    const PlanarCameraSolution* cr = ref.FindCamera(ce.id);
     double zs = 0.0, zg = 0.0, ze = 0.0;
     int count = 0;
     for (const auto& p : pairs)
@@ -129,7 +124,7 @@ PlanarErrors Score(const PlanarMotionSolution& al, const PlanarMotionSolution& g
   e.points_rel = pspread > 0 ? std::sqrt(p2 / pspread) : std::sqrt(p2);
   const double spread = pairs.empty() ? 1.0 : std::sqrt(pspread / pairs.size());
   for (const auto& c : al.cameras) {
-    const PlanarCameraSolution* cg = FindCamera(gt, c.id);
+    const PlanarCameraSolution* cg = gt.FindCamera(c.id);
     if (cg == nullptr) continue;
     ++e.num_cameras;
     const Eigen::Matrix<double, 2, 3> Cg = cg->P.leftCols<3>();
@@ -258,74 +253,148 @@ PlanarErrors EvaluatePlanarSolution(const PlanarMotionSolution& estimate_in, con
   return best;
 }
 
-bool AlignToPrevious(const PlanarMotionSolution& previous, PlanarMotionSolution* next, std::string* message,
-                     PlanarGauge* gauge_out) {
-  auto fail = [&](const char* why) {
-    if (message != nullptr) *message = why;
-    return false;
-  };
-  // World linear map from the shared static cameras: C_prev[:, :2] = C_next[:, :2] A_P^-1.
-  Eigen::Matrix2d CtC = Eigen::Matrix2d::Zero(), CtD = Eigen::Matrix2d::Zero();
-  int shared_cameras = 0;
-  for (const auto& cn : next->cameras) {
-    const PlanarCameraSolution* cp = FindCamera(previous, cn.id);
-    if (cp == nullptr) continue;
-    const Eigen::Matrix2d Cn = cn.P.leftCols<2>(), Cp = cp->P.leftCols<2>();
-    CtC += Cn.transpose() * Cn;
-    CtD += Cn.transpose() * Cp;
-    ++shared_cameras;
+PlanarAlignment AlignToReference(const PlanarMotionSolution& w,
+                                 const std::map<std::string, PlanarCameraSolution>& reference) {
+  PlanarAlignment al;
+  // (1) p, q, eps from Pi_win = Pi_ref M over the common cameras (4 equations each), M = (p I + q J) diag(1, eps).
+  std::vector<std::pair<std::size_t, const PlanarCameraSolution*>> common;  // (window camera index, reference)
+  for (std::size_t k = 0; k < w.cameras.size(); ++k) {
+    auto it = reference.find(w.cameras[k].id);
+    if (it != reference.end()) common.push_back({k, &it->second});
   }
-  if (shared_cameras == 0) return fail("no camera shared with the previous solution");
-  const Eigen::VectorXd csv = linalg::JacobiSvd(CtC).singular_values;
-  if (!(csv[1] > 1e-12 * csv[0]))
-    return fail("the shared cameras do not fix the planar frame (all view along the motion plane)");
-  const Eigen::Matrix2d A_P_general = (CtC.inverse() * CtD).inverse();
-  const int eps = Sign(A_P_general.determinant());
-  const Eigen::Matrix2d D = Eigen::Vector2d(1.0, eps).asDiagonal();
+  al.common_cameras = static_cast<int>(common.size());
+  if (common.empty()) {
+    al.message = "no camera in common with the rig estimate";
+    return al;
+  }
+  double best = std::numeric_limits<double>::infinity(), sigma = 0.0, phi = 0.0;
+  int eps = 1;
+  for (int e : {1, -1}) {
+    const Eigen::Matrix2d D = Eigen::Vector2d(1.0, e).asDiagonal();
+    Eigen::MatrixXd A(4 * common.size(), 2);
+    Eigen::VectorXd y(4 * common.size());
+    for (std::size_t i = 0; i < common.size(); ++i) {
+      const Eigen::Matrix2d pr = common[i].second->P.leftCols<2>();
+      const Eigen::Matrix2d pw = w.cameras[common[i].first].P.leftCols<2>();
+      const Eigen::Matrix2d a1 = pr * D, a2 = pr * kJ * D;
+      A.block(4 * i, 0, 4, 1) = a1.reshaped();
+      A.block(4 * i, 1, 4, 1) = a2.reshaped();
+      y.segment<4>(4 * i) = pw.reshaped();
+    }
+    const Eigen::Vector2d pq = linalg::SolveLeastSquares(A, y);
+    Eigen::VectorXd residual = y;
+    residual.noalias() -= A * pq;
+    const double res = residual.norm();
+    if (std::isfinite(res) && res < best) {
+      best = res;
+      eps = e;
+      sigma = pq.norm();
+      phi = std::atan2(pq.y(), pq.x());
+    }
+  }
+  if (!(sigma > 1e-12) || !std::isfinite(sigma)) {
+    al.message = "degenerate camera planar parts (scale " + std::to_string(sigma) + ")";
+    return al;
+  }
+  const Eigen::Matrix2d M = sigma * PlanarRotation(phi) * Eigen::Vector2d(1.0, eps).asDiagonal();
+  Eigen::Matrix3d G3 = Eigen::Matrix3d::Zero();
+  G3.topLeftCorner<2, 2>() = M;
+  G3(2, 2) = sigma;
 
-  // Object similarity from the shared points: A_S sigma_next + d_S = sigma_prev.
-  const std::vector<PointPair> pairs = MatchPoints(*next, previous, false);
-  if (pairs.size() < 2) return fail("fewer than 2 points shared with the previous solution");
-  Eigen::MatrixXd A(2 * pairs.size(), 4);
-  Eigen::VectorXd b(2 * pairs.size());
-  for (std::size_t i = 0; i < pairs.size(); ++i) {
-    const Eigen::Vector2d x = D * pairs[i].est.head<2>();
-    A.block<2, 1>(2 * i, 0) = x;
-    A.block<2, 1>(2 * i, 1) = kJ * x;
-    A.block<2, 2>(2 * i, 2) = Eigen::Matrix2d::Identity();
-    b.segment<2>(2 * i) = pairs[i].ref.head<2>();
+  // (2) d_P (2) and beta_k (one per window camera) from
+  //     b_win - b_ref = C_ref[:, 0:2] d_P + C_ref[:, 2] beta_k      (2 per common camera, px)
+  //     rho_k (z_ref - sig z_win) = rho_k beta_k                     (1 per common point, px)
+  const auto K = static_cast<Eigen::Index>(w.cameras.size());
+  std::vector<Eigen::RowVectorXd> rows;
+  std::vector<double> rhs;
+  for (const auto& [k, cr] : common) {
+    const PlanarCameraSolution& cw = w.cameras[k];
+    const Eigen::Index g = 2 + static_cast<Eigen::Index>(k);
+    for (int r = 0; r < 2; ++r) {
+      Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(2 + K);
+      row(0) = cr->P(r, 0);
+      row(1) = cr->P(r, 1);
+      row(g) = cr->P(r, 2);
+      rows.push_back(row);
+      rhs.push_back(cw.P(r, 3) - cr->P(r, 3));
+    }
+    const double rho = cr->rho > 0 ? cr->rho : 1.0;
+    for (std::size_t n = 0; n < cw.point_ids.size(); ++n) {
+      const std::optional<Eigen::Vector3d> sr = cr->FindPoint(cw.point_ids[n]);
+      if (!sr) continue;
+      Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(2 + K);
+      row(g) = rho;
+      rows.push_back(row);
+      rhs.push_back(rho * (sr->z() - sigma * cw.points(2, static_cast<Eigen::Index>(n))));
+    }
   }
-  int rank = 0;
-  const Eigen::Vector4d x = linalg::SolveLeastSquares(A, b, &rank);
-  if (rank < 4) return fail("the shared points coincide in the plane");
-  PlanarGauge g;
+  // A tiny ridge on beta keeps cameras without constraints at beta = 0 (e.g. a new camera).
+  for (Eigen::Index k = 0; k < K; ++k) {
+    Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(2 + K);
+    row(2 + k) = 1e-6;
+    rows.push_back(row);
+    rhs.push_back(0);
+  }
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(rows.size()), 2 + K);
+  Eigen::VectorXd y(static_cast<Eigen::Index>(rows.size()));
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    A.row(static_cast<Eigen::Index>(i)) = rows[i];
+    y(static_cast<Eigen::Index>(i)) = rhs[i];
+  }
+  const Eigen::VectorXd x = linalg::SolveLeastSquares(A, y);
+
+  // (3) psi, d_S: s_ref ~ R(psi) M s_win + d_S over the common points (2-D Procrustes, scale known).
+  std::vector<Eigen::Vector2d> ys, xs;
+  for (const auto& [k, cr] : common) {
+    const PlanarCameraSolution& cw = w.cameras[k];
+    for (std::size_t n = 0; n < cw.point_ids.size(); ++n) {
+      const std::optional<Eigen::Vector3d> sr = cr->FindPoint(cw.point_ids[n]);
+      if (!sr) continue;
+      ys.push_back(M * cw.points.col(static_cast<Eigen::Index>(n)).head<2>());
+      xs.push_back(sr->head<2>());
+    }
+  }
+  al.common_points = static_cast<int>(xs.size());
+  if (xs.empty()) {
+    al.message = "no object point in common with the rig estimate";
+    return al;
+  }
+  Eigen::Vector2d my = Eigen::Vector2d::Zero(), mx = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    my += ys[i];
+    mx += xs[i];
+  }
+  my /= static_cast<double>(xs.size());
+  mx /= static_cast<double>(xs.size());
+  double sc = 0, ss = 0;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    const Eigen::Vector2d a = ys[i] - my, b = xs[i] - mx;
+    sc += a.dot(b);
+    ss += a.x() * b.y() - a.y() * b.x();
+  }
+  const double psi = (xs.size() >= 2 && std::hypot(sc, ss) > 0) ? std::atan2(ss, sc) : 0.0;
+
+  // As a gauge of the header: A_S = R(psi) M, phi_gauge = -psi (so A_P = M), beta_k, eps_k = +1.
+  PlanarGauge& g = al.gauge;
   g.eps = eps;
-  g.A_S = (x[0] * Eigen::Matrix2d::Identity() + x[1] * kJ) * D;
-  g.d_S = x.segment<2>(2);
-  const double sig = g.Scale();
-  if (!(sig > 0.0) || !std::isfinite(sig)) return fail("degenerate scale");
-  const Eigen::Matrix2d Rm = A_P_general * g.A_S.inverse();  // ~ R(phi)
-  g.phi = std::atan2(Rm(1, 0) - Rm(0, 1), Rm(0, 0) + Rm(1, 1));
-  PerCameraAxisGauge(*next, previous, pairs, sig, &g);
-  // d_P from the shared cameras' translations: C' (d_P, beta_k) = b_next - b_prev.
-  const Eigen::Matrix2d A_P_inv = (PlanarRotation(g.phi) * g.A_S).inverse();
-  Eigen::Matrix2d N = Eigen::Matrix2d::Zero();
-  Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
-  for (std::size_t k = 0; k < next->cameras.size(); ++k) {
-    const PlanarCameraSolution& cn = next->cameras[k];
-    const PlanarCameraSolution* cp = FindCamera(previous, cn.id);
-    if (cp == nullptr) continue;
-    const Eigen::Matrix2d Cp2 = cn.P.leftCols<2>() * A_P_inv;
-    const Eigen::Vector2d cz = cn.P.col(2) / (sig * g.eps_k[k]);
-    const Eigen::Vector2d r = cn.P.col(3) - cp->P.col(3) - cz * g.beta_k[k];
-    N += Cp2.transpose() * Cp2;
-    rhs += Cp2.transpose() * r;
+  g.phi = -psi;
+  g.A_S = PlanarRotation(psi) * M;
+  g.d_S = mx - PlanarRotation(psi) * my;
+  g.d_P = x.head<2>();
+  g.eps_k.assign(w.cameras.size(), 1);
+  g.beta_k.assign(w.cameras.size(), 0.0);
+  for (Eigen::Index k = 0; k < K; ++k) g.beta_k[static_cast<std::size_t>(k)] = x(2 + k);
+
+  // Quality: camera agreement after alignment.
+  const Eigen::Matrix3d G3inv = G3.inverse();
+  for (const auto& [k, cr] : common) {
+    const Eigen::Matrix<double, 2, 3> c = w.cameras[k].P.leftCols<3>() * G3inv;
+    const double den = cr->P.leftCols<3>().norm();
+    if (den > 0) al.camera_rel_error = std::max(al.camera_rel_error, (c - cr->P.leftCols<3>()).norm() / den);
   }
-  g.d_P = N.inverse() * rhs;
-  ApplyGauge(g, next);
-  if (gauge_out != nullptr) *gauge_out = g;
-  if (message != nullptr) message->clear();
-  return true;
+  al.ok = std::isfinite(al.camera_rel_error) && g.d_P.allFinite() && std::isfinite(psi) && x.allFinite();
+  if (!al.ok) al.message = "alignment is not finite";
+  return al;
 }
 
 }  // namespace rigrecon::planar

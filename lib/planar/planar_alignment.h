@@ -10,6 +10,7 @@
 // shift along the axis.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -57,12 +58,23 @@ struct PlanarErrors {
 PlanarErrors EvaluatePlanarSolution(const PlanarMotionSolution& estimate, const PlanarMotionSolution& truth,
                                     PlanarMotionSolution* aligned = nullptr);
 
-// Sliding windows (real-time path, no exceptions): estimates the gauge that maps `next` onto `previous` from
-// the static cameras they share (by id) and the points they share (same camera id and point id), and applies it
-// to `next` (motion, cameras, points), so consecutive windows live in one continuous rig frame. Needs >= 1 shared
-// camera with invertible planar rows and >= 2 shared points with distinct planar positions. Returns false (and
-// leaves `next` unchanged) otherwise; `message` says why. `gauge` (optional) receives the transform.
-bool AlignToPrevious(const PlanarMotionSolution& previous, PlanarMotionSolution* next, std::string* message,
-                     PlanarGauge* gauge = nullptr);
+// Sliding windows (the service's continuity, real-time path, no exceptions): the gauge that maps `window` onto
+// a reference set of static cameras with their object points (the accumulated rig estimate), both in an axis
+// frame (ToAxisFrame). Closed-form linear least squares: (1) the world similarity (p, q) = sig (cos phi,
+// sin phi) and eps from the planar columns of every common camera, Pi_win = Pi_ref M, M = (p I + q J)
+// diag(1, eps), keeping the eps with the smaller residual; (2) d_P and the per-camera axis shifts beta_k from
+// the cameras' offsets b and the heights of the common points (weighted by rho, so both are in pixels); (3) the
+// object rotation psi and d_S by 2-D Procrustes of the common points. The per-camera mirror eps_k stays +1 (the
+// solver resolves the axis sign). Needs >= 1 common camera (by id) and >= 1 common point (camera id, point id).
+struct PlanarAlignment {
+  bool ok = false;
+  std::string message;          // why not ok
+  PlanarGauge gauge;            // window -> reference: ApplyGauge(gauge, &window)
+  double camera_rel_error = 0;  // max_k ||C_k G3^-1 - C_k,ref||_F / ||C_k,ref||_F after alignment
+  int common_cameras = 0;
+  int common_points = 0;
+};
+PlanarAlignment AlignToReference(const PlanarMotionSolution& window,
+                                 const std::map<std::string, PlanarCameraSolution>& reference);
 
 }  // namespace rigrecon::planar

@@ -1,4 +1,4 @@
-#include "planar/planar_refine.h"
+#include "planar/planar_refinement.h"
 
 #include <chrono>
 #include <cmath>
@@ -11,7 +11,7 @@
 
 #include "common/check.h"
 #include "linalg/linalg.h"
-#include "planar/refine_cost.h"
+#include "planar/planar_refinement_cost.h"
 
 namespace rigrecon::planar {
 

@@ -1,0 +1,119 @@
+// The planar pipeline for one window: the one result type of the planar solver and its one entry point,
+// used by `rigrecon-solve planar`, the reconstruction service (lib/reconstruct/solvers.h) and the plot tool.
+//
+//   observations --BuildPlanarProblem--> PlanarMotionProblem --SolvePlanarWindow--> PlanarResult
+//   SolvePlanarWindow = closed form (planar_solver.h, docs/math.md §A)
+//                       -> optional refinement (planar_refinement.h), from a warm start and/or the closed form
+//                       -> acceptance: "accept only at the noise floor" (docs/math.md §C.5, below)
+//   PlanarResult <-> `rigrecon.planar_result/1` JSON: planar_result_io.h.
+//
+// Acceptance rule (the only place it is written):
+//   * a closed form with a structural status (rank deficiency, too few frames, ...) is returned as it is: a
+//     refinement or a warm start would only hide that the window determines nothing;
+//   * a closed form that is OK, or was judged not determined at this noise level (kTrigIllConditioned, with a
+//     complete solution as a poor start), is refined when Options::refine: first from the warm start
+//     (Options::initial), accepted when its RMS is at the noise floor (<= max_rms_to_noise * sqrt(2) sigma) and
+//     not worse than the closed form; else from the closed form, kept when it does not increase the RMS;
+//   * a kTrigIllConditioned closed form becomes OK only when its refinement reaches the noise floor.
+//   A result carries a solution only when it is OK (never an absurd answer labelled otherwise).
+//
+// Extension points (not implemented yet): Options::camera_model selects the camera model of the closed form
+// and the refinement (the perspective model of lib/planar/perspective_* plugs in here); per-camera clock
+// offsets shift each camera's observation times before BuildPlanarProblem matches frames (the problem's
+// utimes are on the rig clock).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "io/observations.h"
+#include "planar/planar_refinement.h"
+#include "planar/planar_solver.h"
+
+namespace rigrecon::planar {
+
+enum class PlanarCameraModel {
+  kAffine,  // static affine cameras (the paper's model, docs/math.md §A.0)
+};
+const char* CameraModelName(PlanarCameraModel model);  // "affine"
+
+struct PlanarPipelineOptions {
+  PlanarCameraModel camera_model = PlanarCameraModel::kAffine;
+  PlanarMotionOptions motion;      // closed form
+  bool refine = false;             // nonlinear refinement after the closed form (docs/math.md §C.1)
+  PlanarRefineOptions refinement;  // its settings (refinement.max_time_ms is replaced by the budget below)
+  // Warm start of the refinement: cameras with their object points and a pose for every frame of the window
+  // (matched by utime), in an axis frame (axis e3). Points it lacks are triangulated from the window. The
+  // refined window comes out in its frame. Used only when `refine` and the closed form is not structurally
+  // degenerate.
+  std::optional<PlanarMotionSolution> initial;
+  // Wall-clock budget of all refinements of one window, ms; 0 = none. Results then depend on the machine's
+  // speed: live use only.
+  double time_budget_ms = 0.0;
+
+  void Check() const;  // throws rigrecon::InputError naming the bad field
+};
+
+// The service's real-time settings (a refinement of at most 10 iterations, stopped at a relative cost change
+// of 1e-6: from a close start that is 2-3 iterations, below what the pixel noise resolves).
+PlanarPipelineOptions RealTimePipelineOptions();
+
+// Where the published solution started from.
+enum class PlanarRefinedFrom { kNotRefined, kClosedForm, kWarmStart };
+
+// The one planar result: status, the solution (only when OK) and its diagnostics. JSON: planar_result_io.h.
+struct PlanarResult {
+  PlanarMotionStatus status = PlanarMotionStatus::kNumericalFailure;
+  std::string message;
+  std::vector<PlanarAmbiguityEntry> ambiguities;
+  PlanarMotionSolution solution;           // motion (utimes, angle, t), axis, plane_basis, cameras; empty unless OK
+  double rms_px = 0.0;                     // px: of the published solution (refined when refined)
+  double rms_closed_form_px = 0.0;         // px: of the closed form
+  std::vector<double> singular_values;     // of W, px, largest first
+  double trig_conditioning = 0.0;          // docs/math.md §A.2 / §C.1
+  std::vector<std::string> dropped_points; // ids dropped by BuildPlanarProblem (sorted, unique)
+  double solve_time_ms = 0.0;              // wall clock: closed form + refinements
+
+  // Diagnostics of the steps (not in the JSON).
+  PlanarMotionSummary closed_form;
+  std::optional<PlanarRefineSummary> refinement;  // of the published refinement, or of the last one tried
+  PlanarRefinedFrom refined_from = PlanarRefinedFrom::kNotRefined;
+
+  bool ok() const { return status == PlanarMotionStatus::kOk; }
+  std::string BriefReport() const;  // one line: status, F/K/N, RMS, time
+  // AmbiguityName(kind), with ":<camera id>" appended for per-camera entries (the JSON / message spelling).
+  std::vector<std::string> AmbiguityStrings() const;
+};
+
+// Solve -> optional refinement -> acceptance (see the top of this file). Never throws for any data (real-time
+// path); options must have passed Check().
+PlanarResult SolvePlanarWindow(const PlanarMotionProblem& problem, const PlanarPipelineOptions& options);
+
+// A result without a solution, for a window that never reached the solver (e.g. kNoObservations).
+PlanarResult FailedPlanarResult(PlanarMotionStatus status, std::string message);
+
+// Observations -> problem: frames matched across cameras by identical utime (only utimes every camera has are
+// used); a point missing from any used frame of its camera is dropped (listed in `dropped` as its id, in
+// `dropped_detail` as "camera/id"); cameras left without points are dropped.
+struct PlanarProblemBuild {
+  bool ok = false;
+  std::string message;                      // why not ok: inconsistent input (duplicate camera/utime, nothing left)
+  PlanarMotionProblem problem;
+  std::vector<std::string> dropped;         // point ids (sorted, unique)
+  std::vector<std::string> dropped_detail;  // "camera/id"
+  int num_frames_given = 0, num_frames_used = 0;  // distinct utimes in the observations / used
+  int num_points_given = 0, num_points_used = 0;  // (camera, point) pairs
+};
+PlanarProblemBuild BuildPlanarProblem(const io::Observations& obs);  // never throws
+// The batch tools' version: throws rigrecon::InputError with the message instead of returning !ok.
+PlanarMotionProblem BuildPlanarProblemOrThrow(const io::Observations& obs, std::vector<std::string>* dropped,
+                                              std::vector<std::string>* dropped_detail = nullptr);
+
+// The warm start in the problem's layout: every camera must be in `initial` and every frame must have a pose;
+// points `initial` lacks are triangulated from the window with its camera and the frames' poses
+// (x_f = C (R(alpha_f) s + (t_f, 0)) + b is linear in s: 2F equations, 3 unknowns). False when incomplete.
+bool WarmStartSolution(const PlanarMotionProblem& problem, const PlanarMotionSolution& initial,
+                       PlanarMotionSolution* out);
+
+}  // namespace rigrecon::planar

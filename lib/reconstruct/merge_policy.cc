@@ -16,7 +16,16 @@ const char* MergeActionName(MergeAction action) {
   return "?";
 }
 
-MergeDecision DecideMerge(const PlanarEstimate& window, const AccumulatedRig& rig, const MergePolicy& policy) {
+namespace {
+// The window in the reference (rig) frame.
+planar::PlanarResult Aligned(const planar::PlanarResult& window, const planar::PlanarAlignment& al) {
+  planar::PlanarResult a = window;
+  planar::ApplyGauge(al.gauge, &a.solution);
+  return a;
+}
+}  // namespace
+
+MergeDecision DecideMerge(const planar::PlanarResult& window, const AccumulatedRig& rig, const MergePolicy& policy) {
   MergeDecision d;
   d.window_rms_px = window.rms_px;
   d.published = window;
@@ -25,8 +34,8 @@ MergeDecision DecideMerge(const PlanarEstimate& window, const AccumulatedRig& ri
     d.note = "not merged: reprojection RMS " + std::to_string(window.rms_px) + " px > " +
              std::to_string(policy.max_rms_px);
     if (!rig.model.empty()) {
-      const RigAlignment al = AlignToRig(window, rig.model);
-      if (al.ok) d.published = ApplyAlignment(window, al);
+      const planar::PlanarAlignment al = planar::AlignToReference(window.solution, rig.model.cameras);
+      if (al.ok) d.published = Aligned(window, al);
     }
     return d;
   }
@@ -34,13 +43,13 @@ MergeDecision DecideMerge(const PlanarEstimate& window, const AccumulatedRig& ri
     d.action = MergeAction::kFirst;
     return d;
   }
-  const RigAlignment al = AlignToRig(window, rig.model);
+  const planar::PlanarAlignment al = planar::AlignToReference(window.solution, rig.model.cameras);
   if (!al.ok) {
     d.action = MergeAction::kNotAligned;
     d.note = "window not aligned to the rig estimate (" + al.message + "); published in its own gauge";
     return d;
   }
-  d.published = ApplyAlignment(window, al);
+  d.published = Aligned(window, al);
   if (rig.rms_px > policy.reanchor_min_rig_rms_px && window.rms_px < policy.reanchor_rms_ratio * rig.rms_px) {
     d.action = MergeAction::kReanchor;
     d.note = "replaced the rig estimate (RMS " + std::to_string(window.rms_px) + " px)";
@@ -57,19 +66,19 @@ void ApplyMerge(const MergeDecision& d, AccumulatedRig* rig) {
   RIGRECON_CHECK(rig != nullptr);
   switch (d.action) {
     case MergeAction::kFirst:
-      MergeIntoRig(d.published, &rig->model);
+      MergeIntoRig(d.published.solution, &rig->model);
       rig->rms_px = d.window_rms_px;
       return;
     case MergeAction::kMerge: {
       const int n = rig->model.windows_merged;
-      MergeIntoRig(d.published, &rig->model);
+      MergeIntoRig(d.published.solution, &rig->model);
       rig->rms_px = (rig->rms_px * n + d.window_rms_px) / (n + 1);
       return;
     }
     case MergeAction::kReanchor: {
       const int merged = rig->model.windows_merged;
       rig->model = RigModel{};
-      MergeIntoRig(d.published, &rig->model);
+      MergeIntoRig(d.published.solution, &rig->model);
       rig->model.windows_merged = merged + 1;
       rig->rms_px = d.window_rms_px;
       return;

@@ -1,5 +1,5 @@
 // The merge gate of the reconstruction service (docs/architecture.md §1, stage 5): what happens to an OK
-// window's solution once it is aligned to the accumulated rig estimate (continuity.h, docs/math.md §A.9).
+// window's solution once it is aligned to the accumulated rig estimate (continuity.h, planar::AlignToReference, docs/math.md §A.9).
 // DecideMerge is a pure function returning the decision; ApplyMerge carries it out on the estimate.
 //
 // The policy, in order (thresholds from the rig YAML reconstruct.*, docs/formats.md):
@@ -17,8 +17,8 @@
 
 #include <string>
 
+#include "planar/planar_pipeline.h"
 #include "reconstruct/continuity.h"
-#include "reconstruct/solvers.h"
 
 namespace rigrecon::reconstruct {
 
@@ -41,7 +41,7 @@ const char* MergeActionName(MergeAction action);  // "first", "merge", ...
 
 struct MergeDecision {
   MergeAction action = MergeAction::kRejectRms;
-  PlanarEstimate published;  // the window as published: in the rig frame when it aligned, else its own gauge
+  planar::PlanarResult published;  // the window as published: in the rig frame when it aligned, else its own gauge
   double window_rms_px = 0;
   std::string note;          // appended to the published message ("" for kFirst and kMerge)
   bool merges() const {
@@ -49,8 +49,8 @@ struct MergeDecision {
   }
 };
 
-// `window`: an OK solution in its axis frame (ToAxisFrame). Reads `rig`, changes nothing.
-MergeDecision DecideMerge(const PlanarEstimate& window, const AccumulatedRig& rig, const MergePolicy& policy);
+// `window`: an OK result whose solution is in its axis frame (planar::ToAxisFrame). Reads `rig`, changes nothing.
+MergeDecision DecideMerge(const planar::PlanarResult& window, const AccumulatedRig& rig, const MergePolicy& policy);
 // Carries out a decision: kFirst and kMerge merge `published` (running mean), kReanchor replaces the estimate
 // by it (the count of merged windows continues); the rejections leave `rig` unchanged.
 void ApplyMerge(const MergeDecision& decision, AccumulatedRig* rig);

@@ -23,11 +23,11 @@ class MergePolicyTest : public ::testing::Test {
     return so;
   }
   // An exact window (oracle, random gauge) in its axis frame with the given RMS.
-  PlanarEstimate Window(int w, double rms_px) {
-    PlanarEstimate e =
+  planar::PlanarResult Window(int w, double rms_px) {
+    planar::PlanarResult e =
         oracle_.Solve(testing::TruthWindowObservations(rig_, rig_.options().start_utime + 977'777 * w, 20, 50'000), {});
     EXPECT_TRUE(e.ok());
-    ToAxisFrame(&e);
+    e.solution = planar::ToAxisFrame(e.solution);
     e.rms_px = rms_px;
     return e;
   }
@@ -37,11 +37,13 @@ class MergePolicyTest : public ::testing::Test {
     return r;
   }
   // The published window is in the true frame.
-  void ExpectInTruthFrame(const PlanarEstimate& p) {
+  void ExpectInTruthFrame(const planar::PlanarResult& r) {
+    const planar::PlanarMotionSolution& p = r.solution;
     ASSERT_FALSE(p.utimes.empty());
     for (std::size_t f = 0; f < p.utimes.size(); ++f) {
-      EXPECT_NEAR(std::remainder(p.angles[f] - rig_.Angle(p.utimes[f]), 2 * M_PI), 0, 1e-9);
-      EXPECT_LT((p.t[f] - rig_.Translation(p.utimes[f])).norm(), 1e-9);
+      const auto fi = static_cast<Eigen::Index>(f);
+      EXPECT_NEAR(std::remainder(p.angle[fi] - rig_.Angle(p.utimes[f]), 2 * M_PI), 0, 1e-9);
+      EXPECT_LT((p.t.col(fi) - rig_.Translation(p.utimes[f])).norm(), 1e-9);
     }
   }
   SyntheticRig rig_;
@@ -51,7 +53,7 @@ class MergePolicyTest : public ::testing::Test {
 
 TEST_F(MergePolicyTest, FirstWindowDefinesTheRigFrame) {
   AccumulatedRig rig;
-  const PlanarEstimate e = Window(1, 0.5);
+  const planar::PlanarResult e = Window(1, 0.5);
   const MergeDecision d = DecideMerge(e, rig, policy_);
   EXPECT_EQ(d.action, MergeAction::kFirst);
   EXPECT_TRUE(d.merges());
@@ -87,7 +89,7 @@ TEST_F(MergePolicyTest, LargeRmsIsPublishedAlignedButNotMerged) {
 TEST_F(MergePolicyTest, CameraGateAppliesOnlyOnceEnoughWindowsAreMerged) {
   AccumulatedRig rig = Truth(0.5, 3);
   rig.model.cameras.at("cam1").P.leftCols<3>() *= 2.0;  // a camera the window contradicts by ~50 %
-  const PlanarEstimate e = Window(4, 0.5);
+  const planar::PlanarResult e = Window(4, 0.5);
   const MergeDecision gated = DecideMerge(e, rig, policy_);
   EXPECT_EQ(gated.action, MergeAction::kRejectCameras);
   EXPECT_NE(gated.note.find("cameras differ"), std::string::npos) << gated.note;
@@ -110,17 +112,17 @@ TEST_F(MergePolicyTest, MuchBetterWindowReplacesAnEstimateAboveTheNoiseFloor) {
 
 TEST_F(MergePolicyTest, NoCommonCameraIsNotAligned) {
   AccumulatedRig rig = Truth(0.5, 4);
-  std::map<std::string, PlanarCamera> renamed;
+  std::map<std::string, planar::PlanarCameraSolution> renamed;
   for (auto [id, c] : rig.model.cameras) {
     c.id = "other_" + id;
     renamed[c.id] = c;
   }
   rig.model.cameras = renamed;
-  const PlanarEstimate e = Window(6, 0.5);
+  const planar::PlanarResult e = Window(6, 0.5);
   const MergeDecision d = DecideMerge(e, rig, policy_);
   EXPECT_EQ(d.action, MergeAction::kNotAligned);
   EXPECT_NE(d.note.find("published in its own gauge"), std::string::npos) << d.note;
-  EXPECT_EQ(d.published.angles, e.angles);
+  EXPECT_EQ(d.published.solution.angle, e.solution.angle);
   EXPECT_STREQ(MergeActionName(d.action), "not_aligned");
 }
 

@@ -5,10 +5,10 @@
 
 namespace rigrecon::reconstruct {
 
-double AngleSpread(const std::vector<double>& angles) {
-  if (angles.empty()) return 0;
+double AngleSpread(const Eigen::VectorXd& angles) {
+  if (angles.size() == 0) return 0;
   double a = angles[0], lo = a, hi = a;
-  for (std::size_t f = 1; f < angles.size(); ++f) {
+  for (Eigen::Index f = 1; f < angles.size(); ++f) {
     a += std::remainder(angles[f] - angles[f - 1], 2 * M_PI);
     lo = std::min(lo, a);
     hi = std::max(hi, a);
@@ -16,28 +16,31 @@ double AngleSpread(const std::vector<double>& angles) {
   return hi - lo;
 }
 
-planar_motion_t PlanarMotionMessage(const PlanarEstimate& e, const std::vector<PlanarCamera>& cameras,
+planar_motion_t PlanarMotionMessage(const planar::PlanarResult& e,
+                                    const std::vector<planar::PlanarCameraSolution>& cameras,
                                     const PlanarMessageInfo& info) {
+  const planar::PlanarMotionSolution& s = e.solution;
   planar_motion_t m{};
   m.utime = info.utime;
   m.seq = info.seq;
-  m.status = e.status;
-  m.status_name = e.status_name;
+  m.status = static_cast<int32_t>(e.status);
+  m.status_name = planar::StatusName(e.status);
   m.message = e.message;
-  for (const auto& a : e.ambiguities) m.ambiguities += (m.ambiguities.empty() ? "" : ",") + a;
-  if (e.angles.size() == e.utimes.size() && e.t.size() == e.utimes.size()) {
-    for (std::size_t f = 0; f < e.utimes.size(); ++f) {
-      m.frame_utimes.push_back(e.utimes[f]);
-      m.angle.push_back(e.angles[f]);
-      m.t.push_back({e.t[f].x(), e.t[f].y()});
+  for (const auto& a : e.AmbiguityStrings()) m.ambiguities += (m.ambiguities.empty() ? "" : ",") + a;
+  const auto F = static_cast<Eigen::Index>(s.utimes.size());
+  if (s.angle.size() == F && s.t.cols() == F) {
+    for (Eigen::Index f = 0; f < F; ++f) {
+      m.frame_utimes.push_back(s.utimes[static_cast<std::size_t>(f)]);
+      m.angle.push_back(s.angle[f]);
+      m.t.push_back({s.t(0, f), s.t(1, f)});
     }
   }
   m.num_frames = static_cast<int32_t>(m.frame_utimes.size());
   for (int i = 0; i < 3; ++i) {
-    m.axis[i] = e.axis(i);
-    for (int j = 0; j < 2; ++j) m.plane_basis[i][j] = e.plane_basis(i, j);
+    m.axis[i] = s.axis(i);
+    for (int j = 0; j < 2; ++j) m.plane_basis[i][j] = s.plane_basis(i, j);
   }
-  for (const PlanarCamera& c : cameras) {
+  for (const planar::PlanarCameraSolution& c : cameras) {
     affine_camera_t a{};
     a.utime = m.utime;
     a.seq = m.seq;
@@ -46,9 +49,10 @@ planar_motion_t PlanarMotionMessage(const PlanarEstimate& e, const std::vector<P
       for (int j = 0; j < 4; ++j) a.P[i][j] = c.P(i, j);
     }
     a.rho = c.rho;
-    for (const auto& [id, s] : c.points) {
-      a.point_ids.push_back(id);
-      a.points.push_back({s.x(), s.y(), s.z()});
+    for (std::size_t n = 0; n < c.point_ids.size(); ++n) {
+      const Eigen::Vector3d p = c.points.col(static_cast<Eigen::Index>(n));
+      a.point_ids.push_back(c.point_ids[n]);
+      a.points.push_back({p.x(), p.y(), p.z()});
     }
     a.num_points = static_cast<int32_t>(a.point_ids.size());
     m.cameras.push_back(std::move(a));
@@ -59,7 +63,7 @@ planar_motion_t PlanarMotionMessage(const PlanarEstimate& e, const std::vector<P
   m.singular_values = e.singular_values;
   m.num_singular_values = static_cast<int32_t>(m.singular_values.size());
   m.trig_conditioning = e.trig_conditioning;
-  m.angle_spread = AngleSpread(e.angles);
+  m.angle_spread = AngleSpread(s.angle);
   m.solve_time_ms = info.solve_ms;
   m.latency_ms = info.latency_ms;
   return m;

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "planar/planar_pipeline.h"
 #include "reconstruct/solvers.h"
 #include "rigrecon/planar_motion_t.hpp"
 #include "rigrecon/reconstruct_status_t.hpp"
@@ -17,7 +18,7 @@ namespace rigrecon::reconstruct {
 
 // Unwrapped range of the angles (rad): max - min after unwrapping consecutive differences into (-pi, pi]
 // (the window's keyframe spread, docs/math.md §C.1). 0 for fewer than 2 angles.
-double AngleSpread(const std::vector<double>& angles);
+double AngleSpread(const Eigen::VectorXd& angles);
 
 struct PlanarMessageInfo {
   int64_t utime = 0;         // µs, rig clock: newest synchronised frame of the window
@@ -26,8 +27,9 @@ struct PlanarMessageInfo {
   double solve_ms = 0;       // wall clock (0 in deterministic replays)
 };
 // planar_motion_t of one window. `cameras`: the cameras to publish (the rig estimate's when the window was
-// merged, else the window's own). Frames are published only when utimes, angles and t agree in length.
-planar_motion_t PlanarMotionMessage(const PlanarEstimate& window, const std::vector<PlanarCamera>& cameras,
+// merged, else the window's own). Frames are published only when utimes, angle and t agree in length.
+planar_motion_t PlanarMotionMessage(const planar::PlanarResult& window,
+                                    const std::vector<planar::PlanarCameraSolution>& cameras,
                                     const PlanarMessageInfo& info);
 
 // refplane_t of one reference-plane solve; `zero_times` publishes the solve time as 0 (deterministic replay).

@@ -8,40 +8,43 @@
 namespace rigrecon::reconstruct {
 namespace {
 
-TEST(Messages, AngleSpreadUnwraps) {
-  EXPECT_EQ(AngleSpread({}), 0.0);
-  EXPECT_EQ(AngleSpread({1.0}), 0.0);
-  EXPECT_NEAR(AngleSpread({0.1, 0.3, 0.2}), 0.2, 1e-15);
-  EXPECT_NEAR(AngleSpread({3.1, -3.1}), 2 * M_PI - 6.2, 1e-12);  // across +-pi: 0.083, not 6.2
-  EXPECT_NEAR(AngleSpread({0, 2, 4, 6}), 6.0, 1e-12);            // more than pi in steps < pi
+double Spread(std::vector<double> a) {
+  return AngleSpread(Eigen::Map<Eigen::VectorXd>(a.data(), static_cast<Eigen::Index>(a.size())));
 }
 
-PlanarEstimate Estimate() {
-  PlanarEstimate e;
-  e.status = 0;
-  e.status_name = "OK";
+TEST(Messages, AngleSpreadUnwraps) {
+  EXPECT_EQ(Spread({}), 0.0);
+  EXPECT_EQ(Spread({1.0}), 0.0);
+  EXPECT_NEAR(Spread({0.1, 0.3, 0.2}), 0.2, 1e-15);
+  EXPECT_NEAR(Spread({3.1, -3.1}), 2 * M_PI - 6.2, 1e-12);  // across +-pi: 0.083, not 6.2
+  EXPECT_NEAR(Spread({0, 2, 4, 6}), 6.0, 1e-12);            // more than pi in steps < pi
+}
+
+planar::PlanarResult Estimate() {
+  planar::PlanarResult e;
+  e.status = planar::PlanarMotionStatus::kOk;
   e.message = "m";
-  e.ambiguities = {"axis_translation_per_camera", "point_heights_unobservable:cam1"};
-  e.axis = Eigen::Vector3d(0, 0, 1);
-  e.utimes = {10, 20};
-  e.angles = {0.0, 0.5};
-  e.t = {Eigen::Vector2d(1, 2), Eigen::Vector2d(3, 4)};
+  e.ambiguities = {{planar::PlanarAmbiguity::kAxisTranslationPerCamera, ""},
+                   {planar::PlanarAmbiguity::kPointHeightsUnobservable, "cam1"}};
+  e.solution.utimes = {10, 20};
+  e.solution.angle = Eigen::Vector2d(0.0, 0.5);
+  e.solution.t = (Eigen::Matrix2d() << 1, 3, 2, 4).finished();
   e.rms_px = 0.7;
   e.rms_closed_form_px = 0.9;
   e.singular_values = {5, 4, 3};
   e.trig_conditioning = 0.2;
-  PlanarCamera c;
+  planar::PlanarCameraSolution c;
   c.id = "own";
-  e.cameras = {c};
+  e.solution.cameras = {c};
   return e;
 }
 
 TEST(Messages, PlanarMotion) {
-  PlanarCamera rig_cam;
+  planar::PlanarCameraSolution rig_cam;
   rig_cam.id = "cam0";
   rig_cam.P(0, 3) = 7;
   rig_cam.rho = 2;
-  rig_cam.points["1:0"] = Eigen::Vector3d(1, 2, 3);
+  rig_cam.SetPoint("1:0", Eigen::Vector3d(1, 2, 3));
   const planar_motion_t m = PlanarMotionMessage(Estimate(), {rig_cam}, {99, 5, 12.5, 3.5});
   EXPECT_EQ(m.utime, 99);
   EXPECT_EQ(m.seq, 5);
@@ -65,8 +68,8 @@ TEST(Messages, PlanarMotion) {
   EXPECT_NEAR(m.angle_spread, 0.5, 1e-15);
   EXPECT_EQ(m.latency_ms, 12.5);
   EXPECT_EQ(m.solve_time_ms, 3.5);
-  PlanarEstimate bad = Estimate();
-  bad.t.pop_back();  // inconsistent lengths: no frames published
+  planar::PlanarResult bad = Estimate();
+  bad.solution.t.resize(2, 1);  // inconsistent lengths: no frames published
   EXPECT_EQ(PlanarMotionMessage(bad, {}, {}).num_frames, 0);
 }
 

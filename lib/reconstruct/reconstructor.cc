@@ -43,6 +43,16 @@ SlidingWindowOptions MakeWindowOptions(const config::ReconstructConfig& r) {
   return {r.window, r.step, r.keyframe_history, r.keyframe_min_coverage};
 }
 
+// The planar pipeline's settings of a window: the service's real-time settings (reconstruct.solver).
+planar::PlanarPipelineOptions PlanarOptions(const config::ReconstructConfig& r) {
+  planar::PlanarPipelineOptions o = planar::RealTimePipelineOptions();
+  o.refine = r.refine;
+  o.refinement.max_iterations = r.solver.planar_max_iterations;
+  o.refinement.function_tolerance = r.solver.planar_function_tolerance;
+  o.refinement.parameter_tolerance = r.solver.planar_parameter_tolerance;
+  return o;
+}
+
 MergePolicy MakeMergePolicy(const config::ReconstructConfig& r) {
   return {r.merge_max_rms_px, r.merge_max_camera_rel, r.merge_min_windows_for_gate, r.reanchor_rms_ratio,
           r.reanchor_min_rig_rms_px};
@@ -51,6 +61,7 @@ MergePolicy MakeMergePolicy(const config::ReconstructConfig& r) {
 // Checked before any member is built from it.
 const config::RigConfig& Checked(const config::RigConfig& rig) {
   rig.Check();
+  PlanarOptions(rig.reconstruct).Check();
   if (rig.tags.object_ids.empty()) throw InputError("reconstruct: tags.object_ids is empty (the planar solver needs them)");
   return rig;
 }
@@ -131,12 +142,12 @@ void Reconstructor::OnSynced(sync::SyncedFrame frame) {
 
 struct Reconstructor::PlanarJob {
   PlanarInput input;                  // prepared on the loop thread
-  PlanarSolveOptions options;
+  planar::PlanarPipelineOptions options;
   int64_t window_utime = 0;           // µs, rig clock, newest synchronised frame of the window
   int64_t newest_exposure_utime = 0;  // µs, its newest exposure (latency reference)
   bool after_finish = false;          // solved by Finish(): not a live latency sample
   double prepare_ms = 0, prepare_cpu_ms = 0;
-  PlanarEstimate estimate;            // filled by ExecutePlanar
+  planar::PlanarResult estimate;      // filled by ExecutePlanar
   double execute_ms = 0, execute_cpu_ms = 0;
 };
 
@@ -177,9 +188,9 @@ void Reconstructor::SolveWindow() {
 std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const KeyframeSelection& sel) {
   auto job = std::make_shared<PlanarJob>();
   job->input = PlanarObservations(window_.history(), sel.indices, context_);
-  job->options.refine = rig_cfg_.reconstruct.refine;
-  if (queue_.async()) job->options.refine_budget_ms = rig_cfg_.reconstruct.live_refine_budget_ms;
-  // Warm start (PlanarSolveOptions::initial); the solver only uses it where the closed form is not degenerate.
+  job->options = PlanarOptions(rig_cfg_.reconstruct);
+  if (queue_.async()) job->options.time_budget_ms = rig_cfg_.reconstruct.live_refine_budget_ms;
+  // Warm start (planar::PlanarPipelineOptions::initial); used only where the closed form is not degenerate.
   if (rig_cfg_.reconstruct.warm_start && job->options.refine) {
     job->options.initial = WarmStartFromRig(rig_.model, window_.history(), sel.indices, context_);
   }
@@ -193,15 +204,14 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
 void Reconstructor::ExecutePlanar(PlanarJob* job) {
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuMs();
-  PlanarEstimate& e = job->estimate;
+  planar::PlanarResult& e = job->estimate;
   if (job->input.obs.cameras.empty()) {
-    e.status = -1;
-    e.status_name = "NO_OBSERVATIONS";
-    e.message = "no camera sees an object point in every keyframe";
+    e = planar::FailedPlanarResult(planar::PlanarMotionStatus::kNoObservations,
+                                   "no camera sees an object point in every keyframe");
   } else {
     e = planar_->Solve(job->input.obs, job->options);
   }
-  if (e.utimes.empty() && e.ok()) e.utimes = job->input.key_utimes;
+  if (e.solution.utimes.empty() && e.ok()) e.solution.utimes = job->input.key_utimes;
   job->execute_ms = WallMs(wall0);
   job->execute_cpu_ms = ThreadCpuMs() - cpu0;
 }
@@ -209,14 +219,14 @@ void Reconstructor::ExecutePlanar(PlanarJob* job) {
 void Reconstructor::CompletePlanar(PlanarJob* job) {
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuMs();
-  PlanarEstimate e = std::move(job->estimate);
+  planar::PlanarResult e = std::move(job->estimate);
   last_missing_cameras_ = Join(job->input.missing);
   ++stats_.windows;
   std::string note;
-  PlanarEstimate published = e;
+  planar::PlanarResult published = e;
   if (e.ok()) {
     ++stats_.windows_ok;
-    ToAxisFrame(&e);
+    e.solution = planar::ToAxisFrame(e.solution);
     MergeDecision decision = DecideMerge(e, rig_, merge_policy_);
     ApplyMerge(decision, &rig_);
     if (decision.merges()) ++stats_.windows_merged;
@@ -231,7 +241,7 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
     note += std::string(note.empty() ? "" : "; ") + "cameras without points in every keyframe: " + last_missing_cameras_;
   }
   if (!note.empty()) published.message += std::string(published.message.empty() ? "" : "; ") + note;
-  last_planar_status_ = e.status_name;
+  last_planar_status_ = planar::StatusName(e.status);
   last_window_ = published;
 
   const double solve_ms = job->prepare_ms + job->execute_ms + WallMs(wall0);
@@ -244,11 +254,11 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
     stats_.latency_ms.Add(latency_ms);
   }
   // Cameras: the accumulated rig estimate when this window was merged into it, else the window's own.
-  std::vector<PlanarCamera> cameras;
+  std::vector<planar::PlanarCameraSolution> cameras;
   if (published.ok() && !rig_.model.empty()) {
     for (const auto& [id, c] : rig_.model.cameras) cameras.push_back(c);
   } else {
-    cameras = published.cameras;
+    cameras = published.solution.cameras;
   }
   const PlanarMessageInfo info{job->window_utime, planar_seq_++, latency_ms, options_.deterministic ? 0.0 : solve_ms};
   sink_->OnPlanar(PlanarMotionMessage(published, cameras, info));
@@ -356,7 +366,7 @@ void Reconstructor::Finish(bool solve_pending) {
   sink_->OnStatus(MakeStatus("stopping"));
 }
 
-PlanarEstimate Reconstructor::RigEstimate() const {
+planar::PlanarResult Reconstructor::RigEstimate() const {
   RigEstimateInputs in;
   in.rig = &rig_.model;
   in.trajectory = &trajectory_.poses();

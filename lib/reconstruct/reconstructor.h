@@ -117,14 +117,14 @@ class Reconstructor {
   void Finish(bool solve_pending = true);
 
   // The accumulated rig estimate and the whole trajectory in the rigrecon.planar_result/1 layout.
-  PlanarEstimate RigEstimate() const;
+  planar::PlanarResult RigEstimate() const;
   const RigModel& rig_model() const { return rig_.model; }
   const std::vector<FramePose>& trajectory() const { return trajectory_.poses(); }
   const ReconstructorStats& stats() const { return stats_; }
   const sync::FrameSynchronizer& synchronizer() const { return sync_; }
   std::string state() const;
   reconstruct_status_t MakeStatus(const std::string& state);
-  std::optional<PlanarEstimate> last_window() const { return last_window_; }
+  std::optional<planar::PlanarResult> last_window() const { return last_window_; }
 
  private:
   struct PlanarJob;
@@ -162,7 +162,7 @@ class Reconstructor {
 
   // What the status and the final result report.
   std::vector<int64_t> frames_accepted_, last_frame_utime_;
-  std::optional<PlanarEstimate> last_window_, last_ok_window_;
+  std::optional<planar::PlanarResult> last_window_, last_ok_window_;
   std::string last_planar_status_, last_refplane_status_, last_missing_cameras_;
   int64_t planar_seq_ = 0, refplane_seq_ = 0, status_seq_ = 0;
   int64_t next_status_utime_ = 0;

@@ -67,19 +67,23 @@ PlanarInput PlanarObservations(const std::deque<sync::SyncedFrame>& history, con
   return in;
 }
 
-std::optional<PlanarEstimate> WarmStartFromRig(const RigModel& rig, const std::deque<sync::SyncedFrame>& history,
-                                               const std::vector<int>& keyframes, const WindowContext& context) {
+std::optional<planar::PlanarMotionSolution> WarmStartFromRig(const RigModel& rig,
+                                                             const std::deque<sync::SyncedFrame>& history,
+                                                             const std::vector<int>& keyframes,
+                                                             const WindowContext& context) {
   if (rig.empty()) return std::nullopt;
-  PlanarEstimate init;
-  init.axis = Eigen::Vector3d::UnitZ();  // the rig frame is an axis frame (continuity.h)
-  for (int i : keyframes) {
-    const sync::SyncedFrame& f = At(history, i);
+  planar::PlanarMotionSolution init;  // axis e3: the rig frame is an axis frame (continuity.h)
+  const auto F = static_cast<Eigen::Index>(keyframes.size());
+  init.angle.resize(F);
+  init.t.resize(2, F);
+  for (Eigen::Index j = 0; j < F; ++j) {
+    const sync::SyncedFrame& f = At(history, keyframes[static_cast<std::size_t>(j)]);
     // From the current rig estimate (the trajectory's poses were computed with the estimate of their time).
     const std::optional<FramePose> pose = PoseFromCameras(rig, context.camera_ids, f.points, f.utime);
     if (!pose) return std::nullopt;
     init.utimes.push_back(f.utime);
-    init.angles.push_back(pose->angle);
-    init.t.push_back(pose->t);
+    init.angle[j] = pose->angle;
+    init.t.col(j) = pose->t;
   }
   for (const auto& [id, c] : rig.cameras) init.cameras.push_back(c);
   return init;

@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "io/observations.h"
+#include "planar/planar_solver.h"
 #include "reconstruct/continuity.h"
-#include "reconstruct/solvers.h"
 #include "sync/frame_synchronizer.h"
 
 namespace rigrecon::reconstruct {
@@ -41,9 +41,9 @@ struct PlanarInput {
 PlanarInput PlanarObservations(const std::deque<sync::SyncedFrame>& history, const std::vector<int>& keyframes,
                                const WindowContext& context);
 
-// PlanarSolveOptions::initial from the rig estimate: its cameras and a pose per keyframe from them
+// planar::PlanarPipelineOptions::initial from the rig estimate: its cameras and a pose per keyframe from them
 // (PoseFromCameras). nullopt when the rig is empty or some keyframe has no pose.
-std::optional<PlanarEstimate> WarmStartFromRig(const RigModel& rig, const std::deque<sync::SyncedFrame>& history,
+std::optional<planar::PlanarMotionSolution> WarmStartFromRig(const RigModel& rig, const std::deque<sync::SyncedFrame>& history,
                                                const std::vector<int>& keyframes, const WindowContext& context);
 
 struct RefplaneInput {

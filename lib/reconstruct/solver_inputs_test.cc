@@ -64,13 +64,15 @@ TEST(SolverInputs, WarmStartGivesTheTruePosesFromTheTrueCameras) {
   WindowContext c;
   for (int k = 0; k < so.num_cameras; ++k) c.camera_ids.push_back(rig.CameraId(k));
   EXPECT_FALSE(WarmStartFromRig(RigModel{}, h, {0, 2, 4}, c));
-  const std::optional<PlanarEstimate> init = WarmStartFromRig(testing::TruthRigModel(rig), h, {0, 2, 4}, c);
+  const std::optional<planar::PlanarMotionSolution> init =
+      WarmStartFromRig(testing::TruthRigModel(rig), h, {0, 2, 4}, c);
   ASSERT_TRUE(init);
   ASSERT_EQ(init->utimes.size(), 3u);
   EXPECT_EQ(init->cameras.size(), static_cast<std::size_t>(so.num_cameras));
   for (std::size_t i = 0; i < 3; ++i) {
-    EXPECT_NEAR(std::remainder(init->angles[i] - rig.Angle(init->utimes[i]), 2 * M_PI), 0, 1e-9);
-    EXPECT_LT((init->t[i] - rig.Translation(init->utimes[i])).norm(), 1e-9);
+    const auto fi = static_cast<Eigen::Index>(i);
+    EXPECT_NEAR(std::remainder(init->angle[fi] - rig.Angle(init->utimes[i]), 2 * M_PI), 0, 1e-9);
+    EXPECT_LT((init->t.col(fi) - rig.Translation(init->utimes[i])).norm(), 1e-9);
   }
 }
 

@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include <ceres/jet.h>
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -148,6 +149,88 @@ TEST_P(CameraModelVsOpenCv, UnprojectInvertsOpenCvProjectionAndMatchesUndistortP
 
 INSTANTIATE_TEST_SUITE_P(Lenses, CameraModelVsOpenCv, ::testing::ValuesIn(Lenses()),
                          [](const ::testing::TestParamInfo<Lens>& info) { return info.param.name; });
+
+// The templates work with ceres::Jet (as Ceres autodiff uses them) and give Project's Jacobian, also at the
+// optical axis (where the equidistant model's r = |xy| is not differentiable: the Taylor branch).
+TEST(CameraModel, TemplatesAutodiffLikeCeres) {
+  using Jet = ceres::Jet<double, 3>;
+  for (const Lens& lens : Lenses()) {
+    const CameraModel cam = MakeCamera(lens);
+    for (const Eigen::Vector3d& X : {Eigen::Vector3d(0.3, -0.2, 1.1), Eigen::Vector3d(0, 0, 2), Eigen::Vector3d(1e-9, 0, 1)}) {
+      const Jet X_c[3] = {Jet(X[0], 0), Jet(X[1], 1), Jet(X[2], 2)};
+      Jet uv[2];
+      ProjectToPixel(cam, X_c, uv);
+      Eigen::Matrix<double, 2, 3> J;
+      const Eigen::Vector2d expected = cam.Project(X, &J);
+      EXPECT_NEAR(uv[0].a, expected[0], 1e-10) << lens.name;
+      EXPECT_NEAR(uv[1].a, expected[1], 1e-10) << lens.name;
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(uv[0].v[c], J(0, c), 1e-9) << lens.name;
+        EXPECT_NEAR(uv[1].v[c], J(1, c), 1e-9) << lens.name;
+        EXPECT_TRUE(std::isfinite(uv[0].v[c]) && std::isfinite(uv[1].v[c])) << lens.name;
+      }
+    }
+  }
+}
+
+// Barrel distortion k1 = -0.3 alone folds back at r = 1/sqrt(3 * 0.3) = 1.054 (d(r (1 + k1 r²))/dr = 0):
+// pixels beyond the fold's image have no inverse on the valid branch and are reported, not answered.
+TEST(CameraModel, ReportsPixelsOutsideTheInvertibleRegion) {
+  CameraModel cam;
+  cam.image_size = {640, 480};
+  cam.K = {200, 200, 320, 240};
+  cam.distortion = {DistortionModel::kRadTan, {-0.3, 0, 0, 0}};
+  const double r_fold = 1.0 / std::sqrt(0.9);
+  EXPECT_NEAR(cam.MaxValidRadius(), r_fold, 1e-12);
+  const double rd_fold = r_fold * (1 - 0.3 * r_fold * r_fold);  // largest distorted radius: 0.702
+  // Just inside: inverted, and on the valid branch.
+  UnprojectResult in = cam.Unproject({320 + 200 * 0.999 * rd_fold, 240});
+  ASSERT_TRUE(in.ok()) << UnprojectStatusName(in.status);
+  EXPECT_LT(in.xy.norm(), r_fold);
+  EXPECT_NEAR(cam.ProjectNormalised(in.xy)[0], 320 + 200 * 0.999 * rd_fold, 1e-9);
+  // Beyond: no undistorted point maps there.
+  EXPECT_EQ(cam.Unproject({320 + 200 * 1.01 * rd_fold, 240}).status, UnprojectStatus::kOutsideValidRegion);
+  EXPECT_EQ(cam.Unproject({320 + 200 * 1.01 * rd_fold * 0.6, 240 + 200 * 1.01 * rd_fold * 0.8}).status,
+            UnprojectStatus::kOutsideValidRegion);
+  EXPECT_EQ(cam.Unproject({std::nan(""), 240}).status, UnprojectStatus::kNonFinite);
+  // The principal point and no distortion at all.
+  EXPECT_EQ(cam.Unproject({320, 240}).xy, Eigen::Vector2d::Zero());
+  CameraModel pinhole = cam;
+  pinhole.distortion = {};
+  EXPECT_TRUE(std::isinf(pinhole.MaxValidRadius()));
+  EXPECT_NEAR((pinhole.Unproject({1000, -50}).xy - Eigen::Vector2d(3.4, -1.45)).norm(), 0, 1e-15);
+}
+
+// Equidistant: θ_d(θ) = θ (1 + k1 θ²) with k1 = -0.2 folds at θ = 1/sqrt(0.6) = 1.29 rad (74°).
+TEST(CameraModel, EquidistantValidRegionIsAnAngle) {
+  CameraModel cam;
+  cam.K = {200, 200, 320, 240};
+  cam.distortion = {DistortionModel::kEquidistant, {-0.2, 0, 0, 0}};
+  EXPECT_NEAR(std::atan(cam.MaxValidRadius()), 1.0 / std::sqrt(0.6), 1e-9);
+  cam.distortion.coeffs = {0.0, 0, 0, 0};
+  EXPECT_NEAR(std::atan(cam.MaxValidRadius()), 89.0 * kPi / 180.0, 1e-12);  // the 89° cap
+  // A ray 80° off axis (beyond any pinhole camera) is still undistorted exactly.
+  const double theta = 80.0 * kPi / 180.0;
+  const UnprojectResult r = cam.Unproject({320 + 200 * theta, 240});
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(std::atan(r.xy.norm()), theta, 1e-12);
+}
+
+TEST(CameraModel, ValidateNamesTheProblem) {
+  CameraModel cam;
+  EXPECT_EQ(cam.Validate(), "");
+  cam.distortion = {DistortionModel::kRadTan, {0.1, 0.2, 0.0}};
+  EXPECT_EQ(cam.Validate(), "distortion: radtan takes 4, 5 or 8 coefficients, not 3");
+  cam.distortion = {DistortionModel::kEquidistant, {0.1, 0.2, 0.0, std::nan("")}};
+  EXPECT_EQ(cam.Validate(), "distortion: coefficients must be finite");
+  cam.distortion = {};
+  cam.K[1] = 0;
+  EXPECT_EQ(cam.Validate(), "K: fx and fy must be positive and finite");
+  DistortionModel m;
+  EXPECT_TRUE(ParseDistortionModel("equidistant", &m));
+  EXPECT_EQ(m, DistortionModel::kEquidistant);
+  EXPECT_FALSE(ParseDistortionModel("fisheye", &m));
+}
 
 }  // namespace
 }  // namespace rigrecon::camera

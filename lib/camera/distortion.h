@@ -1,5 +1,5 @@
 // Lens distortion models as header templates: usable with double and with ceres::Jet (autodiff), no Ceres
-// dependency here. docs/math.md §C (camera model) and docs/formats.md "Camera model".
+// dependency here. docs/formats.md "Camera model".
 //
 // All functions map *normalised* image coordinates xy = (X_c[0] / X_c[2], X_c[1] / X_c[2]) of a point X_c in
 // the camera's optical frame (x right, y down, z forward) to distorted normalised coordinates xy_d; pixels are

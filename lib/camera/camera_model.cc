@@ -195,35 +195,43 @@ Eigen::Vector2d CameraModel::Project(const Eigen::Vector3d& X_c, Eigen::Matrix<d
   return uv;
 }
 
-double CameraModel::MaxValidRadius() const {
-  switch (distortion.model) {
+double CameraModel::MaxValidRadius() const { return Undistorter(*this).max_valid_radius(); }
+
+Undistorter::Undistorter(const CameraModel& model) : model_(model) {
+  switch (model_.distortion.model) {
     case DistortionModel::kNone:
-      return std::numeric_limits<double>::infinity();
+      r_max_ = std::numeric_limits<double>::infinity();
+      s_max_ = r_max_;
+      break;
     case DistortionModel::kRadTan:
-      return RadialMap{this, false}.MaxMonotone(std::tan(kMaxValidAngle));
+      s_max_ = RadialMap{&model_, false}.MaxMonotone(std::tan(kMaxValidAngle));
+      r_max_ = s_max_;
+      break;
     case DistortionModel::kEquidistant:
-      return std::tan(RadialMap{this, true}.MaxMonotone(kMaxValidAngle));
+      s_max_ = RadialMap{&model_, true}.MaxMonotone(kMaxValidAngle);
+      r_max_ = std::tan(s_max_);
+      break;
   }
-  return 0;
 }
 
-UnprojectResult CameraModel::Undistort(const Eigen::Vector2d& xy_d, Eigen::Matrix2d* J) const {
+UnprojectResult Undistorter::Undistort(const Eigen::Vector2d& xy_d, Eigen::Matrix2d* J) const {
+  const CameraModel& cam = model_;
   UnprojectResult result;
   if (!xy_d.allFinite()) {
     result.status = UnprojectStatus::kNonFinite;
     return result;
   }
-  if (!HasDistortion()) {
+  if (!cam.HasDistortion()) {
     result.status = UnprojectStatus::kOk;
     result.xy = xy_d;
     if (J != nullptr) J->setIdentity();
     return result;
   }
   const double r_d = xy_d.norm();
-  const bool angular = distortion.model == DistortionModel::kEquidistant;
-  const RadialMap radial{this, angular};
-  const double s_max = radial.MaxMonotone(angular ? kMaxValidAngle : std::tan(kMaxValidAngle));
-  const double r_max = angular ? std::tan(s_max) : s_max;
+  const bool angular = cam.distortion.model == DistortionModel::kEquidistant;
+  const RadialMap radial{&cam, angular};
+  const double s_max = s_max_;
+  const double r_max = r_max_;
 
   // Start: the inverse of the radial part along xy_d's direction (exact for equidistant and for radtan without
   // tangential terms), clamped to the valid region.
@@ -235,7 +243,7 @@ UnprojectResult CameraModel::Undistort(const Eigen::Vector2d& xy_d, Eigen::Matri
 
   // Newton on distort(xy) = xy_d (the tangential terms), halving steps that do not reduce the residual.
   Eigen::Matrix2d Jd;
-  Eigen::Vector2d f = Distort(xy, &Jd) - xy_d;
+  Eigen::Vector2d f = cam.Distort(xy, &Jd) - xy_d;
   double res = f.norm();
   int it = 0;
   const double tol = kConvergedResidual * std::max(1.0, r_d);
@@ -249,7 +257,7 @@ UnprojectResult CameraModel::Undistort(const Eigen::Vector2d& xy_d, Eigen::Matri
     for (int h = 0; h < 30; ++h, lambda *= 0.5) {
       const Eigen::Vector2d cand = xy - lambda * step;
       Eigen::Matrix2d Jc;
-      const Eigen::Vector2d fc = Distort(cand, &Jc) - xy_d;
+      const Eigen::Vector2d fc = cam.Distort(cand, &Jc) - xy_d;
       if (fc.allFinite() && fc.norm() < res) {
         xy = cand;
         f = fc;
@@ -277,7 +285,8 @@ UnprojectResult CameraModel::Undistort(const Eigen::Vector2d& xy_d, Eigen::Matri
   return result;
 }
 
-UnprojectResult CameraModel::Unproject(const Eigen::Vector2d& uv, Eigen::Matrix2d* J_xy_uv) const {
+UnprojectResult Undistorter::Unproject(const Eigen::Vector2d& uv, Eigen::Matrix2d* J_xy_uv) const {
+  const std::array<double, 4>& K = model_.K;
   const Eigen::Vector2d xy_d((uv[0] - K[2]) / K[0], (uv[1] - K[3]) / K[1]);
   UnprojectResult result = Undistort(xy_d, J_xy_uv);
   if (result.ok() && J_xy_uv != nullptr) {
@@ -285,6 +294,14 @@ UnprojectResult CameraModel::Unproject(const Eigen::Vector2d& uv, Eigen::Matrix2
     J_xy_uv->col(1) /= K[1];
   }
   return result;
+}
+
+UnprojectResult CameraModel::Undistort(const Eigen::Vector2d& xy_d, Eigen::Matrix2d* J) const {
+  return Undistorter(*this).Undistort(xy_d, J);
+}
+
+UnprojectResult CameraModel::Unproject(const Eigen::Vector2d& uv, Eigen::Matrix2d* J_xy_uv) const {
+  return Undistorter(*this).Unproject(uv, J_xy_uv);
 }
 
 }  // namespace rigrecon::camera

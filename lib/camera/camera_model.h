@@ -75,6 +75,22 @@ struct CameraModel {
   double MaxValidRadius() const;
 };
 
+// Unprojection of many pixels of one camera: CameraModel::Unproject with the valid region computed once
+// (CameraModel::Unproject computes it per call, a few hundred evaluations of the radial map). Holds a copy.
+class Undistorter {
+ public:
+  explicit Undistorter(const CameraModel& model);
+  UnprojectResult Unproject(const Eigen::Vector2d& uv, Eigen::Matrix2d* J_xy_uv = nullptr) const;
+  UnprojectResult Undistort(const Eigen::Vector2d& xy_d, Eigen::Matrix2d* J = nullptr) const;
+  const CameraModel& model() const { return model_; }
+  double max_valid_radius() const { return r_max_; }
+
+ private:
+  CameraModel model_;
+  double s_max_ = 0;  // valid limit of the radial map's variable (radius, or angle for equidistant)
+  double r_max_ = 0;  // MaxValidRadius()
+};
+
 // Templates for autodiff: pixel of normalised undistorted coordinates / of a camera-frame point, with the
 // model's (fixed, double) coefficients.
 template <typename T>

@@ -66,6 +66,7 @@ GroundTruth ParseGroundTruth(const std::string& json_text, const std::string& wh
     }
     if (c.contains("P_affine") && !c["P_affine"].is_null()) cam.P_affine = JsonToMatrix(c["P_affine"], 2, 4, cw + " P_affine");
     cam.clock_offset_us = c.value("clock_offset_us", int64_t{0});
+    if (c.contains("distortion") && !c["distortion"].is_null()) cam.distortion = ParseDistortionJson(c["distortion"], cw);
     if (cam.model == "perspective" && (!cam.K || !cam.T_camera_world)) throw InputError(cw + ": perspective camera needs K and T_camera_world");
     if (cam.model == "affine" && !cam.P_affine) throw InputError(cw + ": affine camera needs P_affine");
     gt.cameras.push_back(std::move(cam));
@@ -114,6 +115,7 @@ std::string GroundTruthToJson(const GroundTruth& gt) {
     if (c.T_camera_world) cj["T_camera_world"] = MatrixToJson(*c.T_camera_world);
     if (c.P_affine) cj["P_affine"] = MatrixToJson(*c.P_affine);
     cj["clock_offset_us"] = c.clock_offset_us;
+    if (c.distortion.model != camera::DistortionModel::kNone) cj["distortion"] = DistortionToJson(c.distortion);
     j["cameras"].push_back(cj);
   }
   Json o;

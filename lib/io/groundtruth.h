@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include "camera/camera_model.h"
+
 namespace rigrecon::io {
 
 struct TruthCamera {
@@ -20,6 +22,7 @@ struct TruthCamera {
   std::optional<Eigen::Matrix4d> T_camera_world;       // perspective
   std::optional<Eigen::Matrix<double, 2, 4>> P_affine;  // px <- world (affine, or affine approximation)
   int64_t clock_offset_us = 0;         // camera clock minus world clock
+  camera::Distortion distortion;       // lens distortion before K (perspective); JSON "distortion", absent = none
 };
 
 struct TruthObjectFrame {

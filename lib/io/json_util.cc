@@ -78,4 +78,34 @@ void RequireFormat(const Json& j, const std::string& expected, const std::string
   }
 }
 
+// "distortion": {"model": "radtan" | "equidistant", "coeffs": [...]} (docs/formats.md).
+camera::Distortion ParseDistortionJson(const Json& d, const std::string& what) {
+  if (!d.is_object() || !d.contains("model") || !d["model"].is_string()) {
+    throw InputError(what + ": distortion: expected {\"model\": \"radtan\" | \"equidistant\", \"coeffs\": [...]}");
+  }
+  camera::Distortion out;
+  const std::string name = d["model"].get<std::string>();
+  if (!camera::ParseDistortionModel(name, &out.model)) {
+    throw InputError(what + ": distortion.model: unknown model '" + name + "' (radtan, equidistant, none)");
+  }
+  if (!d.contains("coeffs") || !d["coeffs"].is_array()) {
+    if (out.model == camera::DistortionModel::kNone) return out;
+    throw InputError(what + ": distortion.coeffs: missing array");
+  }
+  const int n = static_cast<int>(d["coeffs"].size());
+  if (!camera::IsValidCoeffCount(out.model, n)) {
+    throw InputError(what + ": distortion.coeffs: " + name + " takes " +
+                     (out.model == camera::DistortionModel::kRadTan ? "4, 5 or 8" : out.model == camera::DistortionModel::kNone ? "0" : "4") +
+                     " coefficients, not " + std::to_string(n));
+  }
+  const Eigen::VectorXd c = JsonToVector(d["coeffs"], n, what + " distortion.coeffs");
+  out.coeffs.assign(c.data(), c.data() + n);
+  return out;
+}
+
+
+Json DistortionToJson(const camera::Distortion& d) {
+  return {{"model", camera::DistortionModelName(d.model)}, {"coeffs", d.coeffs}};
+}
+
 }  // namespace rigrecon::io

@@ -7,6 +7,8 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "camera/camera_model.h"
+
 namespace rigrecon::io {
 
 using Json = nlohmann::json;
@@ -22,5 +24,10 @@ Json VectorToJson(const Eigen::VectorXd& v);
 Json MatrixToJson(const Eigen::MatrixXd& m);
 // Checks j["format"] == expected; throws InputError otherwise.
 void RequireFormat(const Json& j, const std::string& expected, const std::string& what);
+
+// A camera's lens distortion, {"model": "radtan" | "equidistant", "coeffs": [...]} (docs/formats.md
+// "Observations"); `what` names the camera in errors.
+camera::Distortion ParseDistortionJson(const Json& j, const std::string& what);
+Json DistortionToJson(const camera::Distortion& d);
 
 }  // namespace rigrecon::io

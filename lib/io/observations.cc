@@ -7,6 +7,16 @@
 
 namespace rigrecon::io {
 
+std::optional<camera::CameraModel> CameraInfo::Model() const {
+  if (!K) return std::nullopt;
+  camera::CameraModel m;
+  m.image_size = {width, height};
+  m.K = {(*K)[0], (*K)[1], (*K)[2], (*K)[3]};
+  m.distortion = distortion;
+  return m;
+}
+
+
 const CameraInfo* Observations::FindCamera(const std::string& id) const {
   for (const auto& c : cameras) {
     if (c.id == id) return &c;
@@ -33,6 +43,14 @@ Observations ParseObservations(const std::string& json_text, const std::string& 
       if (info.width <= 0 || info.height <= 0) throw InputError(cw + ": image_size must be positive");
     }
     if (c.contains("K") && !c["K"].is_null()) info.K = JsonToVector(c["K"], 4, cw + " K");
+    if (c.contains("distortion") && !c["distortion"].is_null()) {
+      if (!info.K) throw InputError(cw + ": distortion without K");
+      info.distortion = ParseDistortionJson(c["distortion"], cw);
+    }
+    if (const auto model = info.Model()) {
+      const std::string problem = model->Validate();
+      if (!problem.empty()) throw InputError(cw + ": " + problem);
+    }
     obs.cameras.push_back(std::move(info));
   }
   if (!j.contains("frames") || !j["frames"].is_array()) throw InputError(what + ": missing \"frames\" array");
@@ -67,6 +85,9 @@ std::string ObservationsToJson(const Observations& obs) {
     cj["id"] = c.id;
     cj["image_size"] = {c.width, c.height};
     if (c.K) cj["K"] = VectorToJson(*c.K);
+    if (c.distortion.model != camera::DistortionModel::kNone) {
+      cj["distortion"] = DistortionToJson(c.distortion);
+    }
     j["cameras"].push_back(cj);
   }
   j["frames"] = Json::array();

@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include "camera/camera_model.h"
+
 namespace rigrecon::io {
 
 struct CameraInfo {
@@ -17,6 +19,12 @@ struct CameraInfo {
   int width = 0;   // px
   int height = 0;  // px
   std::optional<Eigen::Vector4d> K;  // fx, fy, cx, cy (px)
+  // Lens distortion applied to normalised coordinates before K (camera/distortion.h); model kNone = the JSON
+  // has no "distortion" (docs/formats.md). Only with K.
+  camera::Distortion distortion;
+
+  // The camera model when K is known (image size, K, distortion), otherwise nullopt.
+  std::optional<camera::CameraModel> Model() const;
 };
 
 // One image of one camera: point id -> pixel (u, v).

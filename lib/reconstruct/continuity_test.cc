@@ -36,7 +36,7 @@ RigModel TruthModel(const SyntheticRig& rig) {
 io::Observations WindowObservations(const SyntheticRig& rig, int64_t t0, int frames, int64_t dt) {
   io::Observations obs;
   for (int k = 0; k < rig.options().num_cameras; ++k) {
-    obs.cameras.push_back({rig.CameraId(k), 640, 480, std::nullopt});
+    obs.cameras.push_back({rig.CameraId(k), 640, 480, std::nullopt, {}});
     for (int f = 0; f < frames; ++f) {
       io::ObservationFrame of;
       of.utime = t0 + f * dt;

@@ -1,6 +1,6 @@
 rigrecon_add_library(synth
-  SOURCES scene.cc tag_family.cc render.cc rig_writer.cc
-  DEPS rigrecon::common rigrecon::io rigrecon::tagfamily Eigen3::Eigen opencv_core
+  SOURCES scene.cc tag_family.cc render.cc render_lens.cc rig_writer.cc
+  DEPS rigrecon::common rigrecon::camera rigrecon::io rigrecon::tagfamily Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_videoio apriltag::apriltag apriltag::utils)
 
 if(RIGRECON_BUILD_TESTS)

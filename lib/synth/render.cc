@@ -32,6 +32,11 @@ Eigen::Matrix3d CanvasFromImage(int s, const cv::Point& origin_px) {
 
 CameraRenderer::CameraRenderer(const Scene& scene, int cam)
     : scene_(scene), camera_(scene.cameras.at(cam)), cam_(cam), s_(scene.options.supersample) {
+  if (camera_.distortion.model != camera::DistortionModel::kNone) {
+    lens_ = true;
+    real_ = camera_;
+    camera_ = IdealCamera(real_, s_);
+  }
   const TagFamily family(scene.options.family);
   const int W = camera_.width, H = camera_.height, s = s_;
   // Ground plane z = 0, ray-cast once per pixel (its texture is smooth: wavelengths >= 5 cm, many pixels),
@@ -69,6 +74,7 @@ CameraRenderer::CameraRenderer(const Scene& scene, int cam)
     patch.bits = family.BitImage(tag.id);
     object_patches_.push_back(std::move(patch));
   }
+  if (lens_) InitLens();
 }
 
 const cv::Mat& CameraRenderer::Texture(Patch& patch, int m, double* texel_m, Eigen::Vector2d* origin_m) {
@@ -169,7 +175,18 @@ void CameraRenderer::DrawPatch(Patch& patch, const Eigen::Isometry3d& T_camera_t
 }
 
 cv::Mat CameraRenderer::Render(const Eigen::Isometry3d& T_world_object) {
+  if (lens_) return RenderThroughLens(T_world_object);
   cv::Mat image = ground_.clone();
+  cv::Rect roi;
+  cv::Mat canvas;
+  if (!RenderBoxCanvas(T_world_object, &roi, &canvas)) return image;
+  cv::Mat small;
+  cv::resize(canvas, small, roi.size(), 0, 0, cv::INTER_AREA);
+  small.copyTo(image(roi));
+  return image;
+}
+
+bool CameraRenderer::RenderBoxCanvas(const Eigen::Isometry3d& T_world_object, cv::Rect* roi_out, cv::Mat* canvas_out) {
   const SynthOptions& o = scene_.options;
   const double a = o.box_size / 2, h = o.box_height;
   const Eigen::Isometry3d T_camera_object = camera_.T_camera_world * T_world_object;
@@ -178,7 +195,7 @@ cv::Mat CameraRenderer::Render(const Eigen::Isometry3d& T_world_object) {
   for (int v = 0; v < 8; ++v) {
     Eigen::Vector2d uv;
     if (!camera_.Project(T_camera_object * Eigen::Vector3d((v & 1) ? a : -a, (v & 2) ? a : -a, (v & 4) ? h : 0), &uv)) {
-      return image;  // the box is (partly) behind the camera: not drawn
+      return false;  // the box is (partly) behind the camera: not drawn
     }
     verts.push_back(uv);
   }
@@ -192,7 +209,7 @@ cv::Mat CameraRenderer::Render(const Eigen::Isometry3d& T_world_object) {
   const cv::Rect roi = cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - 2, static_cast<int>(std::floor(y0)) - 2),
                                 cv::Point(static_cast<int>(std::ceil(x1)) + 3, static_cast<int>(std::ceil(y1)) + 3)) &
                        cv::Rect(0, 0, camera_.width, camera_.height);
-  if (roi.empty()) return image;
+  if (roi.empty()) return false;
   const int s = s_;
   cv::Mat canvas = ground_ss_(cv::Rect(s * roi.x, s * roi.y, s * roi.width, s * roi.height)).clone();
   // Silhouette first (convex hull of the vertices), so that no background shows through between faces.
@@ -212,10 +229,9 @@ cv::Mat CameraRenderer::Render(const Eigen::Isometry3d& T_world_object) {
     if (n.dot(center - T_world_tag.translation()) <= 0) continue;  // back face
     DrawPatch(patch, camera_.T_camera_world * T_world_tag, roi.tl(), canvas);
   }
-  cv::Mat small;
-  cv::resize(canvas, small, roi.size(), 0, 0, cv::INTER_AREA);
-  small.copyTo(image(roi));
-  return image;
+  *roi_out = roi;
+  *canvas_out = canvas;
+  return true;
 }
 
 void CameraRenderer::Degrade(cv::Mat& image, int frame) const {

@@ -16,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "camera/calibration_io.h"
 #include "common/check.h"
 #include "common/logging.h"
 #include "io/json_util.h"
@@ -42,15 +43,6 @@ std::string IdList(const std::vector<int>& ids) {
   return s + "]";
 }
 
-// OpenCV's calibration layout and OpenCV's pixel convention (centre of the top-left pixel at (0, 0)), so the
-// file means what it means to every OpenCV tool; rigrecon adds kApriltagPixelOffset to cx, cy when loading it.
-void WriteCalibrationYaml(const SynthCamera& cam, const std::string& path) {
-  cv::FileStorage fs(path, cv::FileStorage::WRITE);
-  if (!fs.isOpened()) throw InputError("cannot write " + path);
-  fs << "image_width" << cam.width << "image_height" << cam.height;
-  const cv::Mat K = (cv::Mat_<double>(3, 3) << cam.K[0], 0, cam.K[2], 0, cam.K[1], cam.K[3], 0, 0, 1);
-  fs << "camera_matrix" << K << "distortion_coefficients" << cv::Mat::zeros(1, 5, CV_64F);
-}
 
 }  // namespace
 
@@ -89,6 +81,7 @@ io::GroundTruth MakeGroundTruth(const Scene& scene) {
     tc.P_affine = AffineApproximation(scene, static_cast<int>(k));
     tc.P_affine->col(3).array() += kApriltagPixelOffset;
     tc.clock_offset_us = c.clock_offset_us;
+    tc.distortion = c.distortion;
     gt.cameras.push_back(tc);
   }
   gt.object_tag_size = o.object_tag_size;
@@ -121,7 +114,7 @@ io::GroundTruth MakeGroundTruth(const Scene& scene) {
 io::Observations MakeObservations(const Scene& scene, const std::vector<std::vector<bool>>& dropped) {
   const SynthOptions& o = scene.options;
   io::Observations obs;
-  for (const auto& c : scene.cameras) obs.cameras.push_back({c.id, c.width, c.height, ProjectK(c)});
+  for (const auto& c : scene.cameras) obs.cameras.push_back({c.id, c.width, c.height, ProjectK(c), c.distortion});
   std::vector<Random> noise;
   for (size_t k = 0; k < scene.cameras.size(); ++k) noise.emplace_back(o.seed, 2000 + k);
   for (int f = 0; f < o.NumFrames(); ++f) {
@@ -270,7 +263,9 @@ RenderSummary WriteRig(const SynthOptions& options, const std::string& out_dir, 
       if (!dropped[k][f]) ts << scene.ExposureUtime(k, f) + c.clock_offset_us << "\n";
     }
     io::WriteTextFile((fs::path(out_dir) / c.id / "timestamps.txt").string(), ts.str());
-    WriteCalibrationYaml(c, (fs::path(out_dir) / (c.id + ".yaml")).string());
+    // OpenCV's calibration layout and pixel convention (lib/camera converts): the file means what it means
+    // to every OpenCV tool.
+    camera::WriteOpenCvCalibration(c.FileModel(), (fs::path(out_dir) / (c.id + ".yaml")).string());
   }
   io::WriteTextFile((fs::path(out_dir) / "synth_info.json").string(), info.dump(2) + "\n");
   summary.scene_seconds = Seconds(t_start);

@@ -2,7 +2,7 @@
 //   DIR/<cam>/frame_%06d.png   8-bit grey, lossless; the number is the frame index (gaps = dropped frames)
 //   DIR/<cam>/timestamps.txt   one utime (µs, camera clock = world exposure time + clock offset) per line,
 //                              in file order, only for frames that exist
-//   DIR/<cam>.yaml             OpenCV calibration YAML (camera_matrix, distortion_coefficients = 0)
+//   DIR/<cam>.yaml             OpenCV calibration YAML (camera_matrix, distortion_model, distortion_coefficients)
 //   DIR/<cam>.avi | .mkv       optional video of the same frames (MJPG lossy | FFV1 lossless)
 //   DIR/groundtruth.json       rigrecon.groundtruth/1
 //   DIR/observations.json      rigrecon.observations/1: exact projections of every visible point (scene.h

@@ -48,6 +48,70 @@ bool SegmentHitsBox(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const 
   return true;
 }
 
+// The per-camera lens options (scene.h): sizes, ranges, and each distortion model valid out to the image edge.
+void CheckLenses(const SynthOptions& o) {
+  auto fail = [](const std::string& m) { throw InputError("synth options: " + m); };
+  const auto per_camera = [&](size_t n, const char* what) {
+    if (n != 0 && static_cast<int>(n) != o.num_cameras) {
+      fail(std::string(what) + ": give one per camera (" + std::to_string(o.num_cameras) + ") or none");
+    }
+  };
+  per_camera(o.camera_distances.size(), "camera distances");
+  per_camera(o.hfov_deg.size(), "fields of view");
+  per_camera(o.distortions.size(), "distortions");
+  for (double d : o.camera_distances) {
+    if (!(d > 0)) fail("camera distances must be > 0");
+  }
+  for (double f : o.hfov_deg) {
+    if (!(f >= 10 && f <= 150)) fail("fields of view must be in [10, 150] deg");
+  }
+  for (size_t k = 0; k < o.distortions.size(); ++k) {
+    camera::CameraModel m;
+    m.distortion = o.distortions[k];
+    const std::string problem = m.Validate();
+    if (!problem.empty()) fail("camera " + std::to_string(k) + ": " + problem);
+    if (!o.hfov_deg.empty() && !(std::tan(0.5 * o.hfov_deg[k] * kPi / 180) < 0.95 * m.MaxValidRadius())) {
+      fail("camera " + std::to_string(k) + ": the lens model folds back inside the field of view");
+    }
+  }
+}
+
+// Distorted normalised radius of an undistorted radius r along the x axis (no tangential part there for the
+// radial models; radtan's p2 term adds 3 p2 r² along x, included).
+double DistortedRadius(const camera::Distortion& d, double r) {
+  const double xy[2] = {r, 0};
+  double xy_d[2];
+  camera::Distort(d.model, d.coeffs.data(), static_cast<int>(d.coeffs.size()), xy, xy_d);
+  return xy_d[0];
+}
+
+// "table" (scene.h PresetOptions): 4 cameras 1.2-2.5 m from a 30 cm box with 20 cm tags on a table, 70-100°
+// lenses, visible barrel distortion (OpenCV radtan, k1 around -0.3), cam2 an equidistant fisheye, 30 fps.
+SynthOptions TablePreset() {
+  SynthOptions o;
+  o.fps = 30;
+  o.duration_s = 10;
+  o.camera_distances = {1.2, 1.7, 2.1, 2.5};
+  o.hfov_deg = {95, 80, 100, 70};
+  o.distortions = {
+      {camera::DistortionModel::kRadTan, {-0.30, 0.09, 4e-4, -3e-4, -0.012}},
+      {camera::DistortionModel::kRadTan, {-0.28, 0.08, -5e-4, 6e-4}},
+      {camera::DistortionModel::kEquidistant, {-0.012, 0.04, -0.05, 0.02}},
+      {camera::DistortionModel::kRadTan, {-0.26, 0.07, 2e-4, 1e-4, -0.008}},
+  };
+  o.elevation_min_deg = 30;
+  o.elevation_max_deg = 50;
+  o.box_size = 0.3;
+  o.box_height = 0.25;
+  o.object_tag_size = 0.2;
+  o.world_tag_size = 0.15;
+  o.num_world_tags = 3;
+  o.amplitude_x = 0.3;
+  o.amplitude_y = 0.2;
+  o.angle_amplitude = 1.3;
+  o.motion_period_s = 4;
+  return o;
+}
 }  // namespace
 
 MotionType ParseMotionType(const std::string& name) {
@@ -96,6 +160,7 @@ void SynthOptions::Check() const {
   if (!(roll_max_deg >= 0 && roll_max_deg <= 45)) fail("roll must be in [0, 45] deg");
   if (!(focal_px >= 0)) fail("focal length must be >= 0 (0 = auto)");
   if (!(fill > 0 && fill <= 1)) fail("fill must be in (0, 1]");
+  CheckLenses(*this);
   if (!(box_size > 0 && box_height > 0)) fail("box size and height must be > 0");
   if (!(object_tag_size > 0 && world_tag_size > 0)) fail("tag sizes must be > 0");
   if (object_tag_size > std::min(box_size, box_height)) fail("object tags must fit on the box faces");
@@ -119,6 +184,7 @@ void SynthOptions::Check() const {
   if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) fail("tag ids of the object, reference and world tags overlap");
 }
 
+
 SynthOptions PresetOptions(const std::string& name) {
   SynthOptions o;
   if (name == "default") return o;
@@ -136,18 +202,47 @@ SynthOptions PresetOptions(const std::string& name) {
     o.motion_period_s = 4;
     return o;
   }
-  throw InputError("unknown preset '" + name + "' (default, small, wide)");
+  if (name == "table") return TablePreset();
+  throw InputError("unknown preset '" + name + "' (default, small, wide, table)");
 }
 
-std::vector<std::string> PresetNames() { return {"default", "small", "wide"}; }
+std::vector<std::string> PresetNames() { return {"default", "small", "wide", "table"}; }
 
 // ---------------------------------------------------------------------------------------------- cameras
 
 Eigen::Vector3d SynthCamera::Center() const { return T_camera_world.inverse().translation(); }
 
+void SynthCamera::SetDistortion(const camera::Distortion& d) {
+  distortion = d;
+  max_valid_radius = InternalModel().MaxValidRadius();
+}
+
+camera::CameraModel SynthCamera::InternalModel() const {
+  camera::CameraModel m;
+  m.image_size = {width, height};
+  m.K = {K[0], K[1], K[2], K[3]};
+  m.distortion = distortion;
+  return m;
+}
+
+camera::CameraModel SynthCamera::FileModel() const {
+  camera::CameraModel m = InternalModel();
+  m.K[2] += kApriltagPixelOffset;
+  m.K[3] += kApriltagPixelOffset;
+  return m;
+}
+
 bool SynthCamera::Project(const Eigen::Vector3d& p, Eigen::Vector2d* uv) const {
   if (!(p.z() > 1e-9)) return false;
-  *uv = Eigen::Vector2d(K[0] * p.x() / p.z() + K[2], K[1] * p.y() / p.z() + K[3]);
+  if (distortion.model == camera::DistortionModel::kNone) {
+    *uv = Eigen::Vector2d(K[0] * p.x() / p.z() + K[2], K[1] * p.y() / p.z() + K[3]);
+    return true;
+  }
+  const double xy[2] = {p.x() / p.z(), p.y() / p.z()};
+  if (!(xy[0] * xy[0] + xy[1] * xy[1] < max_valid_radius * max_valid_radius)) return false;
+  double xy_d[2];
+  camera::Distort(distortion.model, distortion.coeffs.data(), static_cast<int>(distortion.coeffs.size()), xy, xy_d);
+  *uv = Eigen::Vector2d(K[0] * xy_d[0] + K[2], K[1] * xy_d[1] + K[3]);
   return true;
 }
 
@@ -343,7 +438,8 @@ Scene BuildScene(const SynthOptions& options) {
     cam.height = o.height;
     const double az = az0 + 2 * kPi * k / o.num_cameras + rng.Uniform(-0.25, 0.25) * 2 * kPi / o.num_cameras;
     const double el = rng.Uniform(o.elevation_min_deg, o.elevation_max_deg) * kPi / 180;
-    const double dist = o.camera_distance * rng.Uniform(0.95, 1.05);
+    double dist = o.camera_distance * rng.Uniform(0.95, 1.05);
+    if (!o.camera_distances.empty()) dist = o.camera_distances[k];
     const double roll = rng.Uniform(-o.roll_max_deg, o.roll_max_deg) * kPi / 180;
     const Eigen::Vector3d look = target + Eigen::Vector3d(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05), 0);
     const Eigen::Vector3d center =
@@ -361,7 +457,11 @@ Scene BuildScene(const SynthOptions& options) {
     cam.T_camera_world.translation() = -R_camera_world * center;
     const double cx = (o.width - 1) / 2.0, cy = (o.height - 1) / 2.0;
     double f = o.focal_px;
-    if (f <= 0) {
+    const camera::Distortion lens = o.distortions.empty() ? camera::Distortion{} : o.distortions[k];
+    if (!o.hfov_deg.empty()) {
+      // The ray hfov/2 off axis images at the middle of the left/right edge: (w/2) = f * distorted radius.
+      f = 0.5 * o.width / DistortedRadius(lens, std::tan(0.5 * o.hfov_deg[k] * kPi / 180));
+    } else if (f <= 0) {
       double worst = 0;  // largest |X/Z| / half width (or |Y/Z| / half height) over the bounding points
       for (const auto& p : bound) {
         const Eigen::Vector3d pc = cam.T_camera_world * p;
@@ -371,6 +471,7 @@ Scene BuildScene(const SynthOptions& options) {
       f = 1 / worst;
     }
     cam.K = Eigen::Vector4d(f, f, cx, cy);
+    cam.SetDistortion(lens);
     if (!o.clock_offsets_us.empty()) {
       cam.clock_offset_us = o.clock_offsets_us[k];
     } else if (o.random_clock_offset_us > 0) {

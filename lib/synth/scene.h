@@ -36,12 +36,15 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
+#include "camera/camera_model.h"
 
 namespace rigrecon::synth {
 
@@ -86,6 +89,11 @@ struct SynthOptions {
   double roll_max_deg = 3;       // random roll about the optical axis
   double focal_px = 0;           // px, fx = fy; 0 = chosen per camera so that the scene fills `fill` of the image
   double fill = 0.9;             // fraction of the half image the scene's bounding volume may span (auto focal)
+  // Per-camera lenses (each empty = the settings above for every camera; else one entry per camera):
+  std::vector<double> camera_distances;  // m, exact (no jitter)
+  std::vector<double> hfov_deg;          // horizontal field of view through the lens: the ray imaged at the
+                                         // middle of the left/right image edge is hfov/2 off the optical axis
+  std::vector<camera::Distortion> distortions;  // lens distortion (camera/distortion.h), none = ideal pinhole
   // --- scene
   std::string family = "tag36h11";
   double box_size = 0.3;         // m, edge of the box's square footprint
@@ -116,7 +124,9 @@ struct SynthOptions {
 };
 
 // Presets: "default" (the demo rig: 4 cameras at 20 m, 640x480, 30 fps, 20 s), "small" (quick, for tests:
-// 4 cameras, 640x480, 10 fps, 4 s), "wide" (perspective case: cameras at 2.5 m with wide lenses).
+// 4 cameras, 640x480, 10 fps, 4 s), "wide" (perspective case: cameras at 2.5 m with wide lenses), "table" (a
+// real rig: 4 cameras 1.2-2.5 m from a tagged box moving on a table, 70-100° lenses with barrel distortion,
+// radtan k1 ≈ -0.3 and one equidistant fisheye, 640x480 at 30 fps).
 SynthOptions PresetOptions(const std::string& name);  // throws InputError for an unknown name
 std::vector<std::string> PresetNames();
 
@@ -127,9 +137,18 @@ struct SynthCamera {
   Eigen::Isometry3d T_camera_world;
   int64_t clock_offset_us = 0;    // camera clock minus world clock
   int64_t phase_us = 0;           // exposure k at start_utime + phase + round(k * 1e6 / fps), world clock
+  // Lens distortion of normalised coordinates before K; set with SetDistortion (which caches the valid radius).
+  camera::Distortion distortion;
+  double max_valid_radius = std::numeric_limits<double>::infinity();  // camera::CameraModel::MaxValidRadius
+
+  void SetDistortion(const camera::Distortion& d);
+  // The camera model in the renderer's internal (OpenCV) pixel convention / in rigrecon's (files, JSON).
+  camera::CameraModel InternalModel() const;
+  camera::CameraModel FileModel() const;
 
   Eigen::Vector3d Center() const;  // in the world frame
-  // Pixel of a point in the camera frame; false when it is not in front of the camera (z <= 1e-9).
+  // Pixel of a point in the camera frame (through the lens distortion); false when it is not in front of the
+  // camera (z <= 1e-9) or outside the region where the lens model is invertible (camera_model.h).
   bool Project(const Eigen::Vector3d& p_camera, Eigen::Vector2d* uv) const;
   bool ProjectWorld(const Eigen::Vector3d& p_world, Eigen::Vector2d* uv) const;
   bool InImage(const Eigen::Vector2d& uv, double margin_px = 0) const;  // within [m, w-1-m] x [m, h-1-m]

@@ -35,7 +35,7 @@ CameraRenderer::CameraRenderer(const Scene& scene, int cam)
   if (camera_.distortion.model != camera::DistortionModel::kNone) {
     lens_ = true;
     real_ = camera_;
-    camera_ = IdealCamera(real_, s_);
+    camera_ = IdealCamera(real_);
   }
   const TagFamily family(scene.options.family);
   const int W = camera_.width, H = camera_.height, s = s_;

@@ -54,7 +54,7 @@ class CameraRenderer {
 
   // Lens distortion (render_lens.cc). IdealCamera: the pinhole camera the scene is drawn through;
   // InitLens (after the ideal background): the sample maps and the background through the lens.
-  static SynthCamera IdealCamera(const SynthCamera& real, int supersample);
+  static SynthCamera IdealCamera(const SynthCamera& real);
   void InitLens();
   cv::Mat RenderThroughLens(const Eigen::Isometry3d& T_world_object);
 

@@ -93,7 +93,7 @@ void CheckScene(const SynthOptions& options, double decimate, int frame_step, St
   }
 }
 
-void ExpectAccurate(const Stats& st) {
+void ExpectAccurate(const Stats& st, double median_bound_px = 0.1) {
   ASSERT_GT(st.detections, 0);
   EXPECT_GT(st.expected, 0);
   EXPECT_EQ(st.missed, 0);
@@ -108,7 +108,7 @@ void ExpectAccurate(const Stats& st) {
     std::printf("  %zu corners of tags below the size bound: median %.4f px, max %.4f px\n", st.err_oblique.size(),
                 Median(st.err_oblique), *std::max_element(st.err_oblique.begin(), st.err_oblique.end()));
   }
-  EXPECT_LT(med, 0.1);
+  EXPECT_LT(med, median_bound_px);
   EXPECT_LT(mx, 0.5);
   EXPECT_LT(mx_c, 0.5);
   // The bound pins the convention: libapriltag's raw corners (half a pixel off) fail it.
@@ -135,6 +135,30 @@ TEST(RenderAccuracy, WideLensPerspectiveRig) {
   Stats st;
   CheckScene(o, 2.0, 1, &st);
   ExpectAccurate(st);
+}
+
+// Lens distortion (render_lens.cc). First the inverse mapping itself: the table rig's cameras with a radtan
+// lens whose coefficients are all zero take the lens path (ideal render, unproject every sample, resample) and
+// must be as accurate as the pinhole renders (measured: median 0.086 px, max 0.13; pinhole path 0.084, 0.16).
+TEST(RenderAccuracy, LensPathWithoutDistortionIsExact) {
+  SynthOptions o = PresetOptions("table");
+  o.duration_s = 0.4;
+  for (auto& d : o.distortions) d = {camera::DistortionModel::kRadTan, {0, 0, 0, 0}};
+  Stats st;
+  CheckScene(o, 2.0, 3, &st);
+  ExpectAccurate(st);
+}
+
+// Then the table rig's real lenses (radtan k1 ≈ -0.3, one equidistant fisheye): detected corners against the
+// true points projected through the lens. Measured median 0.110 px, max 0.31 px: libapriltag fits straight
+// lines to the tag's edges, which the lens bends (by up to ~0.1 px over a 40 px edge near the image border),
+// so the median bound is 0.15 here; the max bound stays 0.5 px.
+TEST(RenderAccuracy, TableRigThroughLensDistortion) {
+  SynthOptions o = PresetOptions("table");
+  o.duration_s = 0.4;
+  Stats st;
+  CheckScene(o, 2.0, 3, &st);
+  ExpectAccurate(st, /*median_bound_px=*/0.15);
 }
 
 TEST(RenderAccuracy, OtherFamily) {

@@ -16,10 +16,11 @@ namespace {
 // pinhole image of them would be unboundedly large (tan θ), and no rendered scene needs them.
 constexpr double kMaxRayAngle = 80.0 * 3.14159265358979323846 / 180.0;
 constexpr int kMaxIdealSide = 6000;  // px, ideal image (before supersampling)
+constexpr double kIdealOversampling = 2;  // ideal pixels per output pixel (at the least magnified point)
 
 }  // namespace
 
-SynthCamera CameraRenderer::IdealCamera(const SynthCamera& real, int /*supersample*/) {
+SynthCamera CameraRenderer::IdealCamera(const SynthCamera& real) {
   const camera::Undistorter lens(real.InternalModel());
   const double r_lim = std::min(std::tan(kMaxRayAngle), lens.max_valid_radius());
   // Undistorted extent of the image (pixel centres and the outer pixel edges) and the lens's largest local
@@ -44,7 +45,9 @@ SynthCamera CameraRenderer::IdealCamera(const SynthCamera& real, int /*supersamp
     }
   }
   RIGRECON_CHECK(any) << real.id << ": no pixel of the image can be unprojected through the lens";
-  const double scale = std::min(magnification, 2.0);
+  // Twice as dense as the output where the lens magnifies least: the bilinear lookups of the inverse mapping
+  // then blur by at most a quarter of an output sample.
+  const double scale = kIdealOversampling * std::min(magnification, 2.0);
   SynthCamera ideal = real;
   ideal.distortion = {};
   ideal.max_valid_radius = std::numeric_limits<double>::infinity();
@@ -55,7 +58,12 @@ SynthCamera CameraRenderer::IdealCamera(const SynthCamera& real, int /*supersamp
   RIGRECON_CHECK(ideal.width <= kMaxIdealSide && ideal.height <= kMaxIdealSide)
       << real.id << ": the lens's undistorted field of view needs an ideal image of " << ideal.width << "x"
       << ideal.height << " px";
-  ideal.K = Eigen::Vector4d(fx, fy, margin - x0 * fx, margin - y0 * fy);
+  // Principal point on the output's sample grid (an integer number of ideal pixels from the output's, scaled),
+  // so that a lens without distortion maps samples onto samples.
+  ideal.K = Eigen::Vector4d(fx, fy, std::ceil(margin - x0 * fx - scale * real.K[2]) + scale * real.K[2],
+                            std::ceil(margin - y0 * fy - scale * real.K[3]) + scale * real.K[3]);
+  ideal.width += 1;
+  ideal.height += 1;
   return ideal;
 }
 

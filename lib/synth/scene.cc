@@ -86,12 +86,13 @@ double DistortedRadius(const camera::Distortion& d, double r) {
 }
 
 // "table" (scene.h PresetOptions): 4 cameras 1.2-2.5 m from a 30 cm box with 20 cm tags on a table, 70-100°
-// lenses, visible barrel distortion (OpenCV radtan, k1 around -0.3), cam2 an equidistant fisheye, 30 fps.
+// lenses, visible barrel distortion (OpenCV radtan, k1 around -0.3), cam2 an equidistant fisheye (the nearest
+// camera, so that its wide lens still sees the tags large enough to detect), 30 fps.
 SynthOptions TablePreset() {
   SynthOptions o;
   o.fps = 30;
   o.duration_s = 10;
-  o.camera_distances = {1.2, 1.7, 2.1, 2.5};
+  o.camera_distances = {1.7, 2.1, 1.2, 2.5};
   o.hfov_deg = {95, 80, 100, 70};
   o.distortions = {
       {camera::DistortionModel::kRadTan, {-0.30, 0.09, 4e-4, -3e-4, -0.012}},

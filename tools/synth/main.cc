@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
     std::string out, preset_flag = preset, motion = rigrecon::synth::MotionTypeName(o.motion), log_level = "info";
     bool no_reference = !o.reference_tag, quiet = false, no_images = false;
     app.add_option("--out", out, "output folder")->required();
-    app.add_option("--preset", preset_flag, "default (demo rig), small (quick, for tests), wide (perspective)")
+    app.add_option("--preset", preset_flag, "default (demo rig), small (quick, for tests), wide (perspective), table (near rig, lens distortion)")
         ->capture_default_str();
     app.add_option("--seed", o.seed, "random seed (cameras, phases, texture, noise, drops)")->capture_default_str();
     app.add_option("--width", o.width, "image width, px")->capture_default_str();

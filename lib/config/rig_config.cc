@@ -8,6 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "camera/calibration_io.h"
 #include "common/check.h"
 
 namespace rigrecon::config {
@@ -46,6 +47,35 @@ std::string Resolve(const std::string& base_dir, const std::string& p) {
   fs::path path(p);
   if (path.is_absolute() || base_dir.empty()) return path.lexically_normal().string();
   return (fs::path(base_dir) / path).lexically_normal().string();
+}
+
+// "<file>[#camN]": the file resolved, the camchain entry kept.
+std::string ResolveIntrinsics(const std::string& base_dir, const std::string& p) {
+  const size_t hash = p.rfind('#');
+  if (hash == std::string::npos) return Resolve(base_dir, p);
+  return Resolve(base_dir, p.substr(0, hash)) + p.substr(hash);
+}
+
+// The camera model of `cam.intrinsics` (docs/formats.md "Calibration files"); errors name the camera's key
+// and the calibration file's field. A v4l2 camera's requested size must match the calibrated one.
+std::optional<camera::CameraModel> LoadIntrinsics(const CameraConfig& cam, const std::string& where) {
+  if (cam.intrinsics.empty()) return std::nullopt;
+  const size_t hash = cam.intrinsics.rfind('#');
+  const std::string file = hash == std::string::npos ? cam.intrinsics : cam.intrinsics.substr(0, hash);
+  const std::string entry = hash == std::string::npos ? "" : cam.intrinsics.substr(hash + 1);
+  camera::CameraModel model;
+  try {
+    model = camera::ReadCameraCalibration(file, entry);
+  } catch (const InputError& e) {
+    throw InputError(where + ".intrinsics: " + e.what());
+  }
+  if (cam.backend == "v4l2" && model.image_size[0] > 0 &&
+      (model.image_size[0] != cam.width || model.image_size[1] != cam.height)) {
+    throw InputError(where + ".intrinsics: " + file + ": calibrated for " + std::to_string(model.image_size[0]) + "x" +
+                     std::to_string(model.image_size[1]) + " px, but the camera is configured for " +
+                     std::to_string(cam.width) + "x" + std::to_string(cam.height));
+  }
+  return model;
 }
 
 void CheckKnownKeys(const YAML::Node& node, const std::set<std::string>& known, const std::string& where) {
@@ -199,7 +229,8 @@ RigConfig ParseRigConfig(const std::string& yaml_text, const std::string& base_d
         cam.width = Get(c, "width", cam.width, w);
         cam.height = Get(c, "height", cam.height, w);
         cam.pixel_format = Get(c, "pixel_format", cam.pixel_format, w);
-        cam.intrinsics = Resolve(base_dir, Get<std::string>(c, "intrinsics", "", w));
+        cam.intrinsics = ResolveIntrinsics(base_dir, Get<std::string>(c, "intrinsics", "", w));
+        cam.model = LoadIntrinsics(cam, w);
         cam.clock_offset_us = Get<int64_t>(c, "clock_offset_us", 0, w);
         cfg.cameras.push_back(cam);
       }

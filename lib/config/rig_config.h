@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "camera/camera_model.h"
+
 namespace rigrecon::config {
 
 struct LcmConfig {
@@ -41,7 +43,11 @@ struct CameraConfig {
   int width = 640;                  // v4l2
   int height = 480;                 // v4l2
   std::string pixel_format = "YUYV";// v4l2: GREY | YUYV | MJPG
-  std::string intrinsics;           // optional OpenCV calibration YAML (absolute path or "")
+  std::string intrinsics;           // optional calibration file (absolute path or ""): OpenCV, ROS camera_info or
+                                    // Kalibr camchain YAML (lib/camera/calibration_io.h); "<file>#camN" picks
+                                    // one camera of a camchain
+  std::optional<camera::CameraModel> model;  // read from `intrinsics` when the config is loaded (rigrecon's
+                                             // pixel convention); nullopt without intrinsics
   int64_t clock_offset_us = 0;      // this camera's clock minus the rig clock
   void Check() const;               // throws InputError
 };

@@ -1,7 +1,7 @@
 // CameraModel: one camera's intrinsics — image size, pinhole K = (fx, fy, cx, cy) in rigrecon's pixel
 // convention (docs/formats.md: the top-left pixel's centre is (0.5, 0.5); u = fx x_d + cx, no skew, no
 // half-pixel shift) and a lens distortion model (distortion.h). Project, unproject (undistort) and their
-// Jacobians; docs/math.md §C.
+// Jacobians; docs/formats.md "Camera model".
 //
 // Templates (ProjectToPixel, NormalisedToPixel) serve Ceres autodiff cost functors with fixed intrinsics:
 //   T X_c[3] = ...;  T uv[2];  camera::ProjectToPixel(model, X_c, uv);

@@ -19,3 +19,6 @@ if(RIGRECON_BUILD_TESTS)
   rigrecon_add_test(synth_rig_writer_test SOURCES rig_writer_test.cc
     DEPS rigrecon::synth rigrecon_synth_test_util opencv_imgcodecs opencv_imgproc opencv_videoio yaml-cpp)
 endif()
+if(RIGRECON_BUILD_TESTS)
+  rigrecon_add_test(synth_lens_output_test SOURCES lens_output_test.cc DEPS rigrecon::synth rigrecon::config)
+endif()

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 #include <Eigen/Dense>
@@ -122,6 +123,37 @@ MotionType ParseMotionType(const std::string& name) {
   if (name == "translation") return MotionType::kTranslation;
   if (name == "line") return MotionType::kLine;
   throw InputError("unknown motion type '" + name + "' (lissajous, circle, turntable, translation, line)");
+}
+
+camera::Distortion ParseLens(const std::string& text) {
+  camera::Distortion d;
+  const size_t colon = text.find(':');
+  const std::string name = text.substr(0, colon);
+  if (!camera::ParseDistortionModel(name, &d.model)) {
+    throw InputError("lens '" + text + "': unknown model '" + name + "' (none, radtan, equidistant)");
+  }
+  if (colon != std::string::npos) {
+    std::string rest = text.substr(colon + 1);
+    size_t pos = 0;
+    while (pos <= rest.size()) {
+      const size_t comma = std::min(rest.find(',', pos), rest.size());
+      const std::string item = rest.substr(pos, comma - pos);
+      char* end = nullptr;
+      const double v = std::strtod(item.c_str(), &end);
+      if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(v)) {
+        throw InputError("lens '" + text + "': '" + item + "' is not a number");
+      }
+      d.coeffs.push_back(v);
+      pos = comma + 1;
+    }
+  }
+  if (!camera::IsValidCoeffCount(d.model, static_cast<int>(d.coeffs.size()))) {
+    throw InputError("lens '" + text + "': " + name + " takes " +
+                     (d.model == camera::DistortionModel::kRadTan ? "4, 5 or 8"
+                      : d.model == camera::DistortionModel::kEquidistant ? "4" : "no") +
+                     " coefficients, not " + std::to_string(d.coeffs.size()));
+  }
+  return d;
 }
 
 std::string MotionTypeName(MotionType type) {

@@ -61,6 +61,9 @@ enum class MotionType {
   kLine,         // angle sweeps, translation along a straight line: rank 4
 };
 MotionType ParseMotionType(const std::string& name);  // throws InputError
+// "none", "radtan:k1,k2,p1,p2[,k3[,k4,k5,k6]]" or "equidistant:k1,k2,k3,k4" (rigrecon-synth --lens); throws
+// InputError naming the text.
+camera::Distortion ParseLens(const std::string& text);
 std::string MotionTypeName(MotionType type);
 
 struct SynthOptions {

@@ -60,6 +60,12 @@ int main(int argc, char** argv) {
     app.add_option("--elevation-min", o.elevation_min_deg, "deg above the ground")->capture_default_str();
     app.add_option("--elevation-max", o.elevation_max_deg, "deg above the ground")->capture_default_str();
     app.add_option("--roll", o.roll_max_deg, "max random roll, deg")->capture_default_str();
+    std::vector<std::string> lenses;
+    app.add_option("--distances", o.camera_distances, "per-camera distances, m (one per camera; overrides --distance)");
+    app.add_option("--hfov", o.hfov_deg, "per-camera horizontal fields of view through the lens, deg (one per camera)");
+    app.add_option("--lens", lenses,
+                   "per-camera lens distortion, one per camera: none | radtan:k1,k2,p1,p2[,k3[,k4,k5,k6]] | "
+                   "equidistant:k1,k2,k3,k4");
     app.add_option("--focal", o.focal_px, "focal length, px (0 = fit the scene to the image)")->capture_default_str();
     app.add_option("--fill", o.fill, "auto focal: fraction of the half image the scene spans")->capture_default_str();
     app.add_option("--family", o.family, "tag family")->capture_default_str();
@@ -88,6 +94,10 @@ int main(int argc, char** argv) {
     }
     rigrecon::SetLogLevel(log_level);
     o.motion = rigrecon::synth::ParseMotionType(motion);
+    if (!lenses.empty()) {
+      o.distortions.clear();
+      for (const auto& l : lenses) o.distortions.push_back(rigrecon::synth::ParseLens(l));
+    }
     o.reference_tag = !no_reference;
     o.progress = !quiet;
     const auto summary = rigrecon::synth::WriteRig(o, out, !no_images);

@@ -1,0 +1,13 @@
+# Camera clock offsets from the tracks alone (docs/math.md §D.2): the estimator, observations <-> tracks and
+# resampling onto the reference timeline, and a scene generator with per-camera exposure times.
+rigrecon_add_library(timesync
+  SOURCES time_offsets.cc synchronise.cc
+  DEPS rigrecon::common rigrecon::io Eigen3::Eigen
+  PRIVATE_DEPS rigrecon::linalg)
+rigrecon_add_library(timesync_scene
+  SOURCES timesync_scene.cc
+  DEPS rigrecon::timesync rigrecon::planar)
+
+rigrecon_add_test(time_offsets_test SOURCES time_offsets_test.cc DEPS rigrecon::timesync_scene rigrecon::planar)
+rigrecon_add_test(time_offsets_noise_test SOURCES time_offsets_noise_test.cc DEPS rigrecon::timesync_scene
+  LABELS slow)

@@ -1,0 +1,98 @@
+#include "timesync/timesync_scene.h"
+
+#include <cmath>
+#include <random>
+
+#include "common/check.h"
+#include "planar/planar_scene.h"
+#include "timesync/synchronise.h"
+
+namespace rigrecon::timesync {
+
+void SyncMotionAt(SyncMotion motion, double T, uint32_t seed, double* angle, Eigen::Vector2d* t) {
+  // Phases from the seed, so scenes differ per seed; rates fixed (about 1 rad/s, 1 unit/s at most).
+  const double p1 = 0.37 * (seed % 17), p2 = 0.71 * (seed % 13), p3 = 1.13 * (seed % 11);
+  switch (motion) {
+    case SyncMotion::kGeneric:
+      // Swings back and forth (the spin rate changes sign), translation along a non-repeating curve: far from the
+      // shift-invariant motions of docs/math.md §D.2.
+      *angle = 1.2 * std::sin(1.1 * T + p1) + 0.5 * std::sin(2.3 * T + p2) + 0.15 * T;
+      *t = Eigen::Vector2d(2.0 * std::sin(0.8 * T + p2) + 0.6 * std::cos(1.9 * T + p3),
+                           1.6 * std::sin(1.2 * T + p3) + 0.5 * std::cos(2.6 * T + p1));
+      return;
+    case SyncMotion::kStraightLine:
+      *angle = 0.4 + p1;
+      *t = Eigen::Vector2d(-1.5 + 0.3 * T, 1.0 - 0.2 * T);
+      return;
+    case SyncMotion::kSpinAndCircle:
+      *angle = 0.9 * T + p1;
+      *t = 2.0 * Eigen::Vector2d(std::cos(0.37 * T + p2), std::sin(0.37 * T + p2));
+      return;
+  }
+}
+
+SyncScene MakeSyncScene(const SyncSceneOptions& o) {
+  RIGRECON_CHECK(!o.cameras.empty());
+  const int K = static_cast<int>(o.cameras.size());
+  planar::PlanarSceneOptions po;
+  po.num_cameras = K;
+  for (const auto& c : o.cameras) po.points_per_camera.push_back(c.num_points);
+  po.num_frames = 2;
+  po.seed = o.seed;
+  const planar::PlanarScene geometry = planar::MakePlanarScene(po);
+  const int64_t start = 1'000'000;  // rig time of T = 0 (µs)
+  std::mt19937 rng(o.seed * 7919u + 1u);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  SyncScene scene;
+  for (int k = 0; k < K; ++k) {
+    const SyncCameraSpec& spec = o.cameras[static_cast<std::size_t>(k)];
+    const planar::PlanarCameraSolution& cam = geometry.truth.cameras[static_cast<std::size_t>(k)];
+    io::CameraInfo info;
+    info.id = cam.id;
+    info.width = geometry.width;
+    info.height = geometry.height;
+    scene.observations.cameras.push_back(info);
+    scene.true_offset_us.push_back(static_cast<double>(spec.clock_offset_us - o.cameras[0].clock_offset_us));
+    for (int f = 0;; ++f) {
+      // Integer stamps; the exposure time is exactly stamp - offset.
+      const auto exposure = static_cast<int64_t>(std::llround((f + spec.phase_frames) / spec.fps * 1e6));
+      if (exposure > static_cast<int64_t>(o.duration_s * 1e6)) break;
+      const bool drop = spec.drop_fraction > 0 && uni(rng) < spec.drop_fraction;
+      double angle;
+      Eigen::Vector2d t;
+      SyncMotionAt(o.motion, static_cast<double>(exposure) * 1e-6, o.seed, &angle, &t);
+      io::ObservationFrame fr;
+      fr.camera = cam.id;
+      fr.utime = start + exposure + spec.clock_offset_us;
+      for (Eigen::Index n = 0; n < cam.points.cols(); ++n) {
+        Eigen::Vector3d X = cam.points.col(n);
+        X.head<2>() = planar::PlanarRotation(angle) * X.head<2>() + t;
+        Eigen::Vector2d uv = cam.P.leftCols<3>() * X + cam.P.col(3);
+        if (o.noise_sigma_px > 0) uv += o.noise_sigma_px * Eigen::Vector2d(gauss(rng), gauss(rng));
+        fr.points[cam.point_ids[static_cast<std::size_t>(n)]] = uv;
+      }
+      if (!drop) scene.observations.frames.push_back(std::move(fr));
+    }
+  }
+  scene.problem = ProblemFromObservations(scene.observations);
+  // Truth at camera 0's stamps.
+  planar::PlanarMotionSolution& gt = scene.truth;
+  for (const auto& fr : scene.observations.frames)
+    if (fr.camera == geometry.truth.cameras[0].id) gt.utimes.push_back(fr.utime);
+  const auto F = static_cast<Eigen::Index>(gt.utimes.size());
+  gt.angle.resize(F);
+  gt.t.resize(2, F);
+  for (Eigen::Index f = 0; f < F; ++f) {
+    double angle;
+    Eigen::Vector2d t;
+    const int64_t exposure = gt.utimes[static_cast<std::size_t>(f)] - o.cameras[0].clock_offset_us - start;
+    SyncMotionAt(o.motion, static_cast<double>(exposure) * 1e-6, o.seed, &angle, &t);
+    gt.angle[f] = angle;
+    gt.t.col(f) = t;
+  }
+  gt.cameras = geometry.truth.cameras;
+  return scene;
+}
+
+}  // namespace rigrecon::timesync

@@ -1,0 +1,55 @@
+// Synthetic planar-motion rigs whose cameras expose at their own times and stamp with their own clocks, for the
+// clock-offset estimator's tests, benchmark and the batch tool's end-to-end test (docs/math.md §D.2,
+// docs/formats.md: camera k stamps a frame exposed at rig time T as T + clock_offset_us[k]).
+// The motion is a continuous function of rig time (not a list of frames), so every camera samples the same
+// motion at its own exposure times: frame rate, sub-frame phase, clock offset and dropped frames per camera.
+// Geometry (cameras, points) is planar::MakePlanarScene's (affine cameras).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "io/observations.h"
+#include "planar/planar_solver.h"
+#include "timesync/time_offsets.h"
+
+namespace rigrecon::timesync {
+
+enum class SyncMotion {
+  kGeneric,        // smooth, non-periodic rotation and translation (offsets observable)
+  kStraightLine,   // constant-speed straight-line translation, no rotation (degenerate, §D.2)
+  kSpinAndCircle,  // constant spin while the centre circles at another constant rate (rank 5, degenerate, §D.2)
+};
+
+struct SyncCameraSpec {
+  int num_points = 8;
+  int64_t clock_offset_us = 0;  // this camera's clock minus the rig clock
+  double fps = 30.0;
+  double phase_frames = 0.0;    // first exposure at rig time start + phase_frames / fps
+  double drop_fraction = 0.0;   // each frame dropped with this probability
+};
+
+struct SyncSceneOptions {
+  std::vector<SyncCameraSpec> cameras;
+  double duration_s = 10.0;
+  SyncMotion motion = SyncMotion::kGeneric;
+  double noise_sigma_px = 0.0;
+  uint32_t seed = 1;
+};
+
+struct SyncScene {
+  io::Observations observations;      // each camera's frames stamped with its own clock
+  TimeOffsetProblem problem;          // the same tracks as the estimator's input
+  std::vector<double> true_offset_us; // per camera: its clock minus camera 0's
+  // Truth at camera 0's exposure times (utimes = camera 0's stamps): motion, affine cameras, points.
+  planar::PlanarMotionSolution truth;
+};
+
+SyncScene MakeSyncScene(const SyncSceneOptions& options);
+
+// The motion at rig time T (s from the start): angle and planar translation.
+void SyncMotionAt(SyncMotion motion, double T, uint32_t seed, double* angle, Eigen::Vector2d* t);
+
+}  // namespace rigrecon::timesync

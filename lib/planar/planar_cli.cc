@@ -1,17 +1,39 @@
 #include "planar/planar_cli.h"
 
 #include <cstdio>
+#include <map>
 #include <memory>
 
 #include "common/check.h"
 #include "io/json_util.h"
 #include "planar/planar_eval.h"
 #include "planar/planar_result_io.h"
+#include "timesync/synchronise.h"
 
 namespace rigrecon::planar {
 
-int RunSolveCommand(const std::string& in, const std::string& out, bool refine, double noise_sigma, bool use_up) {
-  const io::Observations obs = io::ReadObservations(in);
+int RunSolveCommand(const std::string& in, const std::string& out, bool refine, double noise_sigma, bool use_up,
+                    const PlanarSolveTimeOffsets& time_offsets) {
+  io::Observations obs = io::ReadObservations(in);
+  std::map<std::string, PlanarClockOffset> clock_offsets;
+  if (time_offsets.estimate) {
+    timesync::TimeOffsetOptions to;
+    to.max_offset_us = time_offsets.max_offset_us;
+    to.Check();
+    timesync::TimeOffsetSummary ts;
+    io::Observations synchronised;
+    const bool ok = timesync::EstimateAndSynchronise(obs, to, &ts, &synchronised);
+    std::printf("planar: %s\n", ts.BriefReport().c_str());
+    if (!ok) {
+      PlanarResult failed;
+      failed.status = timesync::StatusName(ts.status);
+      failed.message = ts.message;
+      WritePlanarResult(failed, out);
+      return 1;
+    }
+    for (const auto& c : ts.cameras) clock_offsets[c.id] = {c.offset_us, c.std_us};
+    obs = std::move(synchronised);
+  }
   std::vector<std::string> dropped, detail;
   const PlanarMotionProblem problem = BuildPlanarProblem(obs, &dropped, &detail);
   for (const auto& d : detail) std::fprintf(stderr, "rigrecon-solve planar: dropped %s (missing from a frame)\n", d.c_str());
@@ -28,6 +50,7 @@ int RunSolveCommand(const std::string& in, const std::string& out, bool refine, 
     std::fprintf(stderr, "rigrecon-solve planar: refinement failed: %s\n", rs.message.c_str());
   PlanarResult result = MakePlanarResult(solution, summary, refined ? &rs : nullptr, options);
   result.dropped_points = dropped;
+  result.clock_offsets = clock_offsets;
   WritePlanarResult(result, out);
   std::printf("planar: status %s, F=%d K=%d N=%d, RMS %.4g px (closed form %.4g px), trig s14/s1 %.3g, %.3f ms%s%s\n",
               result.status.c_str(), summary.num_frames, summary.num_cameras, summary.num_points, result.rms_px,
@@ -77,6 +100,7 @@ void RegisterSolveCommand(CLI::App& app) {
     std::string in, out;
     bool refine = false, no_up = false;
     double noise_sigma = 0.0;
+    PlanarSolveTimeOffsets time_offsets;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("planar", "planar-motion solver (Angst & Pollefeys, rank 5; docs/math.md §A)");
@@ -85,8 +109,14 @@ void RegisterSolveCommand(CLI::App& app) {
   cmd->add_flag("--refine", args->refine, "nonlinear refinement after the closed form");
   cmd->add_option("--noise-sigma", args->noise_sigma, "pixel noise (px) to judge degeneracy; 0 = estimate");
   cmd->add_flag("--no-up", args->no_up, "do not resolve the per-camera axis sign by 'axis points up in the image'");
+  cmd->add_flag("--estimate-time-offsets", args->time_offsets.estimate,
+                "estimate each camera's clock offset from its tracks (docs/math.md §D.2), then solve synchronised");
+  cmd->add_option("--max-offset-us", args->time_offsets.max_offset_us,
+                  "bound on |clock offset| relative to the first camera (µs)")
+      ->check(CLI::PositiveNumber);
   cmd->callback([args]() {
-    SetExitCodeOfLastCommand(RunSolveCommand(args->in, args->out, args->refine, args->noise_sigma, !args->no_up));
+    SetExitCodeOfLastCommand(
+        RunSolveCommand(args->in, args->out, args->refine, args->noise_sigma, !args->no_up, args->time_offsets));
   });
 }
 

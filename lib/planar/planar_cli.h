@@ -1,5 +1,6 @@
 // Subcommands of the batch tools (tools/solve, tools/eval pick them up automatically):
 //   rigrecon-solve planar --in OBS.json --out RESULT.json [--refine] [--noise-sigma PX] [--no-up]
+//                         [--estimate-time-offsets [--max-offset-us N]]
 //   rigrecon-eval  planar --result RESULT.json --truth TRUTH.json [--json OUT.json]
 // Bad input throws rigrecon::InputError (exit 2); a solve whose status is not OK writes the result with its status
 // and sets exit code 1.
@@ -12,8 +13,16 @@ namespace rigrecon::planar {
 void RegisterSolveCommand(CLI::App& app);
 void RegisterEvalCommand(CLI::App& app);
 
+// --estimate-time-offsets: camera clock offsets from the tracks (lib/timesync, docs/math.md §D.2), then the solve on
+// the observations resampled onto the first camera's utimes. A status other than OK exits 1 with that status.
+struct PlanarSolveTimeOffsets {
+  bool estimate = false;
+  double max_offset_us = 200000.0;  // bound on |offset| relative to the first camera
+};
+
 // The commands as functions (tests call them). Return the exit code.
-int RunSolveCommand(const std::string& in, const std::string& out, bool refine, double noise_sigma, bool use_up);
+int RunSolveCommand(const std::string& in, const std::string& out, bool refine, double noise_sigma, bool use_up,
+                    const PlanarSolveTimeOffsets& time_offsets = {});
 int RunEvalCommand(const std::string& result, const std::string& truth, const std::string& json_out);
 
 }  // namespace rigrecon::planar

@@ -63,6 +63,10 @@ std::string PlanarResultToJson(const PlanarResult& r) {
     cj["points"] = Json::object();
     for (std::size_t n = 0; n < c.point_ids.size(); ++n)
       cj["points"][c.point_ids[n]] = io::VectorToJson(c.points.col(static_cast<Eigen::Index>(n)));
+    if (const auto it = r.clock_offsets.find(c.id); it != r.clock_offsets.end()) {
+      cj["clock_offset_us"] = it->second.offset_us;
+      cj["clock_offset_std_us"] = it->second.std_us;
+    }
     j["cameras"].push_back(cj);
   }
   j["rms_px"] = r.rms_px;
@@ -132,6 +136,8 @@ PlanarResult ParsePlanarResult(const std::string& text, const std::string& what)
       c.point_ids.push_back(id);
       c.points.col(n++) = io::JsonToVector(p, 3, cw + " point '" + id + "'");
     }
+    if (cj.contains("clock_offset_us"))
+      r.clock_offsets[c.id] = {Number(cj, "clock_offset_us", cw), Number(cj, "clock_offset_std_us", cw)};
     r.solution.cameras.push_back(std::move(c));
   }
   r.rms_px = j.contains("rms_px") ? Number(j, "rms_px", what) : 0.0;

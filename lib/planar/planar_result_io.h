@@ -3,6 +3,7 @@
 // the batch tool.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,12 @@
 #include "planar/planar_solver.h"
 
 namespace rigrecon::planar {
+
+// Per camera, with --estimate-time-offsets (docs/formats.md): its clock minus the reference camera's, 1-sigma.
+struct PlanarClockOffset {
+  double offset_us = 0.0;
+  double std_us = 0.0;
+};
 
 struct PlanarResult {
   std::string status = "OK";               // StatusName()
@@ -24,6 +31,7 @@ struct PlanarResult {
   double trig_conditioning = 0.0;
   std::vector<std::string> dropped_points; // ids dropped because missing from some frame (sorted, unique)
   double solve_time_ms = 0.0;
+  std::map<std::string, PlanarClockOffset> clock_offsets;  // by camera id; empty unless offsets were estimated
 };
 
 // Result of a solve (and optional refinement). With a refinement, a closed form that failed only the final

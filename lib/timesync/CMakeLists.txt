@@ -11,3 +11,4 @@ rigrecon_add_library(timesync_scene
 rigrecon_add_test(time_offsets_test SOURCES time_offsets_test.cc DEPS rigrecon::timesync_scene rigrecon::planar)
 rigrecon_add_test(time_offsets_noise_test SOURCES time_offsets_noise_test.cc DEPS rigrecon::timesync_scene
   LABELS slow)
+rigrecon_add_test(timesync_cli_test SOURCES timesync_cli_test.cc DEPS rigrecon::timesync_scene rigrecon::planar_cli)

@@ -34,12 +34,14 @@ TimeOffsetProblem ProblemFromObservations(const io::Observations& obs) {
 
 namespace {
 
-// 4-point Lagrange interpolation at x through (t[i], y[i]), i = 0..3.
-Eigen::Vector2d Lagrange4(const double t[4], const Eigen::Vector2d y[4], double x) {
+constexpr int kTaps = 6;  // Lagrange interpolation through 6 samples: exact for quintics
+
+// Lagrange interpolation at x through (t[i], y[i]), i = 0..kTaps-1.
+Eigen::Vector2d Lagrange(const double t[kTaps], const Eigen::Vector2d y[kTaps], double x) {
   Eigen::Vector2d r = Eigen::Vector2d::Zero();
-  for (int i = 0; i < 4; ++i) {
+  for (int i = 0; i < kTaps; ++i) {
     double w = 1.0;
-    for (int j = 0; j < 4; ++j)
+    for (int j = 0; j < kTaps; ++j)
       if (j != i) w *= (x - t[j]) / (t[i] - t[j]);
     r += w * y[i];
   }
@@ -54,7 +56,8 @@ double MedianInterval(const std::vector<int64_t>& t) {
   return d[d.size() / 2];
 }
 
-// Index i with t[i] <= x <= t[i+1], 1 <= i, i + 2 < n, t[i+1] - t[i] <= max_gap; -1 if none. Exact hits: *exact.
+// Index i with t[i] < x < t[i+1], kTaps/2 samples on either side, t[i+1] - t[i] <= max_gap; -1 if none. Exact
+// hits: *exact.
 int Bracket(const std::vector<int64_t>& t, double x, double max_gap, int* exact) {
   *exact = -1;
   const auto it = std::lower_bound(t.begin(), t.end(), static_cast<int64_t>(std::ceil(x)));
@@ -63,7 +66,7 @@ int Bracket(const std::vector<int64_t>& t, double x, double max_gap, int* exact)
     return *exact;
   }
   const int i = static_cast<int>(it - t.begin()) - 1;  // t[i] < x < t[i+1]
-  if (i < 1 || i + 2 >= static_cast<int>(t.size())) return -1;
+  if (i < kTaps / 2 - 1 || i + kTaps / 2 >= static_cast<int>(t.size())) return -1;
   if (static_cast<double>(t[static_cast<std::size_t>(i + 1)] - t[static_cast<std::size_t>(i)]) > max_gap) return -1;
   return i;
 }
@@ -120,19 +123,29 @@ io::Observations SynchroniseObservations(const io::Observations& obs, const std:
         if (exact >= 0) {
           fr.points[pid] = tr.y[static_cast<std::size_t>(exact)];
         } else if (i >= 0) {
-          double t4[4];
-          Eigen::Vector2d y4[4];
-          for (int q = 0; q < 4; ++q) {
-            t4[q] = static_cast<double>(tr.t[static_cast<std::size_t>(i - 1 + q)] - u);
-            y4[q] = tr.y[static_cast<std::size_t>(i - 1 + q)];
+          double tq[kTaps];
+          Eigen::Vector2d yq[kTaps];
+          for (int q = 0; q < kTaps; ++q) {
+            tq[q] = static_cast<double>(tr.t[static_cast<std::size_t>(i - kTaps / 2 + 1 + q)] - u);
+            yq[q] = tr.y[static_cast<std::size_t>(i - kTaps / 2 + 1 + q)];
           }
-          fr.points[pid] = Lagrange4(t4, y4, offsets_us[k]);
+          fr.points[pid] = Lagrange(tq, yq, offsets_us[k]);
         }
       }
       out.frames.push_back(std::move(fr));
     }
   }
   return out;
+}
+
+bool EstimateAndSynchronise(const io::Observations& obs, const TimeOffsetOptions& options,
+                            TimeOffsetSummary* summary, io::Observations* synchronised) {
+  const TimeOffsetProblem problem = ProblemFromObservations(obs);
+  if (!EstimateTimeOffsets(problem, options, summary)) return false;
+  std::vector<double> offsets;
+  for (const auto& c : summary->cameras) offsets.push_back(c.offset_us);
+  *synchronised = SynchroniseObservations(obs, offsets);
+  return true;
 }
 
 }  // namespace rigrecon::timesync

@@ -181,7 +181,7 @@ std::string MakeRigYaml(const Scene& scene, const std::string& name) {
       << "    backend: images\n"
       << "    source: " << c.id << "\n"
       << "    timestamps: " << c.id << "/timestamps.txt\n"
-      << "    fps: " << o.fps << "\n"
+      << "    fps: " << c.fps << "\n"
       << "    rate: realtime\n"
       << "    loop: false\n"
       << "    intrinsics: " << c.id << ".yaml\n"
@@ -264,7 +264,8 @@ RenderSummary WriteRig(const SynthOptions& options, const std::string& out_dir, 
                                {"frames_written", kept},
                                {"frames_dropped", n - kept},
                                {"clock_offset_us", c.clock_offset_us},
-                               {"phase_us", c.phase_us}});
+                               {"phase_us", c.phase_us},
+                               {"fps", c.fps}});
     std::ostringstream ts;
     for (int f = 0; f < n; ++f) {
       if (!dropped[k][f]) ts << scene.ExposureUtime(k, f) + c.clock_offset_us << "\n";

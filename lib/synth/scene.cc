@@ -70,6 +70,21 @@ std::string MotionTypeName(MotionType type) {
   return "?";
 }
 
+namespace {
+// Frame-rate mismatch (SynthOptions::camera_fps).
+double CameraFps(const SynthOptions& o, int cam) {
+  return o.camera_fps.empty() ? o.fps : o.camera_fps[static_cast<std::size_t>(cam)];
+}
+template <typename Fail>
+void CheckCameraFps(const SynthOptions& o, const Fail& fail) {
+  if (o.camera_fps.empty()) return;
+  if (static_cast<int>(o.camera_fps.size()) != o.num_cameras)
+    fail("camera fps: give one per camera (" + std::to_string(o.num_cameras) + ")");
+  for (const double f : o.camera_fps)
+    if (!(f > 0 && f <= 1000)) fail("camera fps must be in (0, 1000]");
+}
+}  // namespace
+
 int SynthOptions::NumFrames() const { return static_cast<int>(std::lround(duration_s * fps)); }
 
 void SynthOptions::Check() const {
@@ -89,6 +104,7 @@ void SynthOptions::Check() const {
     fail("clock offsets: give one per camera (" + std::to_string(num_cameras) + ")");
   }
   if (random_clock_offset_us < 0) fail("random clock offset must be >= 0");
+  CheckCameraFps(*this, fail);
   if (!(camera_distance > 0)) fail("camera distance must be > 0");
   if (!(elevation_min_deg >= 1 && elevation_max_deg <= 89 && elevation_min_deg <= elevation_max_deg)) {
     fail("elevations must satisfy 1 <= min <= max <= 89 deg");
@@ -229,7 +245,7 @@ ObjectPose Scene::PoseAt(int64_t utime) const {
 }
 
 int64_t Scene::ExposureUtime(int cam, int frame) const {
-  return options.start_utime + cameras[cam].phase_us + std::llround(frame * 1e6 / options.fps);
+  return options.start_utime + cameras[cam].phase_us + std::llround(frame * 1e6 / cameras[cam].fps);
 }
 
 double Scene::GroundGrey(double x, double y) const {
@@ -376,7 +392,8 @@ Scene BuildScene(const SynthOptions& options) {
     } else if (o.random_clock_offset_us > 0) {
       cam.clock_offset_us = offsets_rng.UniformInt(-o.random_clock_offset_us, o.random_clock_offset_us);
     }
-    cam.phase_us = std::llround(offsets_rng.Uniform(0, 1) * o.exposure_phase_jitter * 1e6 / o.fps);
+    cam.fps = CameraFps(o, static_cast<int>(k));
+    cam.phase_us = std::llround(offsets_rng.Uniform(0, 1) * o.exposure_phase_jitter * 1e6 / cam.fps);
     scene.cameras.push_back(cam);
   }
   return scene;

@@ -78,6 +78,9 @@ struct SynthOptions {
   double drop_probability = 0;   // each camera frame is independently dropped (no image, timestamp, observation)
   std::vector<int64_t> clock_offsets_us;  // per camera (camera clock minus world clock); empty = random below
   int64_t random_clock_offset_us = 0;     // without explicit offsets: each uniform in [-x, x] µs (0 = none)
+  // Frame-rate mismatch: per camera frames per second (empty = `fps` for every camera). Every camera records
+  // NumFrames() frames at its own rate (docs/math.md §D.2: the clock-offset estimator accepts different rates).
+  std::vector<double> camera_fps;
   // --- cameras
   int num_cameras = 4;
   double camera_distance = 20;   // m from the scene centre to each camera centre (jittered by +-5 %)
@@ -127,6 +130,7 @@ struct SynthCamera {
   Eigen::Isometry3d T_camera_world;
   int64_t clock_offset_us = 0;    // camera clock minus world clock
   int64_t phase_us = 0;           // exposure k at start_utime + phase + round(k * 1e6 / fps), world clock
+  double fps = 0;                 // this camera's frame rate (SynthOptions::camera_fps, else fps)
 
   Eigen::Vector3d Center() const;  // in the world frame
   // Pixel of a point in the camera frame; false when it is not in front of the camera (z <= 1e-9).

@@ -12,3 +12,6 @@ rigrecon_add_test(time_offsets_test SOURCES time_offsets_test.cc DEPS rigrecon::
 rigrecon_add_test(time_offsets_noise_test SOURCES time_offsets_noise_test.cc DEPS rigrecon::timesync_scene
   LABELS slow)
 rigrecon_add_test(timesync_cli_test SOURCES timesync_cli_test.cc DEPS rigrecon::timesync_scene rigrecon::planar_cli)
+if(TARGET rigrecon::synth)
+  rigrecon_add_test(synth_timing_test SOURCES synth_timing_test.cc DEPS rigrecon::synth rigrecon::timesync)
+endif()

@@ -317,31 +317,40 @@ bool EstimateTimeOffsets(const TimeOffsetProblem& problem, const TimeOffsetOptio
   const double max_d = options.max_offset_us * 1e-6;
 
   // ---- Start (docs/math.md §D.2): anchor's subspace, 1-D scans of every other camera against it.
-  int anchor = 0;
-  for (int k = 1; k < K; ++k)
-    if (prep.per_camera[static_cast<std::size_t>(k)].size() > prep.per_camera[static_cast<std::size_t>(anchor)].size())
-      anchor = k;
-  const auto& ag = prep.per_camera[static_cast<std::size_t>(anchor)];
-  if (ag.size() < 3)
-    return fail(TimeOffsetStatus::kTooFewPoints,
-                "no camera has 3 or more usable tracks: the start needs one camera whose tracks span the 5-D subspace");
-  // Anchor frames: the times every one of its tracks has.
-  std::vector<double> aT = ag[0].tau;
-  for (std::size_t p = 1; p < ag.size(); ++p) {
-    std::vector<double> keep;
-    std::set_intersection(aT.begin(), aT.end(), ag[p].tau.begin(), ag[p].tau.end(), std::back_inserter(keep));
-    aT = keep;
-  }
+  // Anchor: per camera, greedily the tracks (longest first) that keep at least 60 % of the common frames (tags
+  // turn away, points come and go); the camera whose set scores best (min(tracks, 8) x common frames) wins.
+  int anchor = -1;
+  std::vector<double> aT;
   std::vector<const Group*> a_tracks;
-  for (const auto& g : ag) a_tracks.push_back(&g);
-  if (static_cast<int>(aT.size()) < std::max(20, options.min_samples_per_point)) {
-    // Tracks with gaps at different times: keep the longest tracks' common frames instead.
-    aT = ag[0].tau;
-    a_tracks = {&ag[0]};
+  double best_score = 0.0;
+  for (int k = 0; k < K; ++k) {
+    std::vector<const Group*> order;
+    for (const auto& g : prep.per_camera[static_cast<std::size_t>(k)]) order.push_back(&g);
+    std::stable_sort(order.begin(), order.end(),
+                     [](const Group* x, const Group* y) { return x->tau.size() > y->tau.size(); });
+    std::vector<double> common = order[0]->tau;
+    std::vector<const Group*> set = {order[0]};
+    for (std::size_t p = 1; p < order.size(); ++p) {
+      std::vector<double> keep;
+      std::set_intersection(common.begin(), common.end(), order[p]->tau.begin(), order[p]->tau.end(),
+                            std::back_inserter(keep));
+      if (keep.size() >= std::max<std::size_t>(20, (6 * common.size() + 9) / 10)) {
+        common = std::move(keep);
+        set.push_back(order[p]);
+      }
+    }
+    const double score = static_cast<double>(std::min<std::size_t>(set.size(), 8)) * static_cast<double>(common.size());
+    if (set.size() >= 3 && common.size() >= 20 && score > best_score) {
+      best_score = score;
+      anchor = k;
+      aT = std::move(common);
+      a_tracks = std::move(set);
+    }
   }
-  if (static_cast<int>(aT.size()) < 20 || a_tracks.size() < 3)
-    return fail(TimeOffsetStatus::kTooFewPoints, "camera '" + problem.cameras[static_cast<std::size_t>(anchor)].id +
-                                                     "': too few frames in which all its points are seen");
+  if (anchor < 0)
+    return fail(TimeOffsetStatus::kTooFewPoints,
+                "no camera sees 3 or more points together in 20 or more frames: the start needs one camera whose "
+                "tracks span the 5-D subspace");
   Spline asp = Spline::Over(aT.front(), aT.back(), knot_spacing);
   Eigen::MatrixXd Phi;
   int R = 5;

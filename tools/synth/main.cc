@@ -55,6 +55,8 @@ int main(int argc, char** argv) {
         ->delimiter(',');
     app.add_option("--random-clock-offset", o.random_clock_offset_us,
                    "without --clock-offsets: offsets uniform in [-x, x] µs")->capture_default_str();
+    app.add_option("--camera-fps", o.camera_fps, "frame-rate mismatch: per-camera fps (one per camera)")
+        ->delimiter(',');
     app.add_option("--cameras", o.num_cameras, "number of cameras")->capture_default_str();
     app.add_option("--distance", o.camera_distance, "camera distance to the scene centre, m")->capture_default_str();
     app.add_option("--elevation-min", o.elevation_min_deg, "deg above the ground")->capture_default_str();

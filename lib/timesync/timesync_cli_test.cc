@@ -9,7 +9,8 @@
 
 #include "common/check.h"
 #include "planar/planar_cli.h"
-#include "planar/planar_eval.h"
+#include "io/json_util.h"
+#include "planar/planar_alignment.h"
 #include "planar/planar_result_io.h"
 #include "timesync/synchronise.h"
 #include "timesync/timesync_scene.h"
@@ -46,7 +47,7 @@ TEST(TimesyncCli, EstimatesOffsetsThenSolvesSynchronisedExactly) {
   EXPECT_THROW(planar::RunSolveCommand(in, out, false, 0.0, true), InputError);
   ASSERT_EQ(planar::RunSolveCommand(in, out, false, 0.0, true, {true, 200000.0}), 0);
   const planar::PlanarResult r = planar::ReadPlanarResult(out);
-  ASSERT_EQ(r.status, "OK") << r.message;
+  ASSERT_TRUE(r.ok()) << r.message;
   ASSERT_EQ(r.clock_offsets.size(), 4u);
   for (std::size_t k = 0; k < 4; ++k) {
     const auto& c = r.clock_offsets.at(scene.observations.cameras[k].id);
@@ -78,12 +79,12 @@ TEST(TimesyncCli, DegenerateAndOutOfRangeExitOneWithTheStatus) {
   o.motion = SyncMotion::kSpinAndCircle;
   io::WriteObservations(MakeSyncScene(o).observations, in);
   EXPECT_EQ(planar::RunSolveCommand(in, out, false, 0.0, true, {true, 200000.0}), 1);
-  EXPECT_EQ(planar::ReadPlanarResult(out).status, "OFFSETS_UNOBSERVABLE");
+  EXPECT_EQ(io::ParseJson(io::ReadTextFile(out), out)["status"], "OFFSETS_UNOBSERVABLE");
   io::WriteObservations(MakeSyncScene(Rig(13)).observations, in);
   EXPECT_EQ(planar::RunSolveCommand(in, out, false, 0.0, true, {true, 30000.0}), 1);  // true offsets up to 39 ms
-  const planar::PlanarResult r = planar::ReadPlanarResult(out);
-  EXPECT_EQ(r.status, "OFFSET_OUT_OF_RANGE");
-  EXPECT_FALSE(r.message.empty());
+  const io::Json r = io::ParseJson(io::ReadTextFile(out), out);
+  EXPECT_EQ(r["status"], "OFFSET_OUT_OF_RANGE");
+  EXPECT_FALSE(r["message"].get<std::string>().empty());
   std::filesystem::remove(in);
   std::filesystem::remove(out);
 }

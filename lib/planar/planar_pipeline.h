@@ -24,6 +24,7 @@
 #pragma once
 
 #include <optional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,13 @@ PlanarPipelineOptions RealTimePipelineOptions();
 enum class PlanarRefinedFrom { kNotRefined, kClosedForm, kWarmStart };
 
 // The one planar result: status, the solution (only when OK) and its diagnostics. JSON: planar_result_io.h.
+// Per camera, with `rigrecon-solve planar --estimate-time-offsets` (lib/timesync, docs/formats.md): its clock minus
+// the reference camera's and the 1-sigma, µs.
+struct PlanarClockOffset {
+  double offset_us = 0.0;
+  double std_us = 0.0;
+};
+
 struct PlanarResult {
   PlanarMotionStatus status = PlanarMotionStatus::kNumericalFailure;
   std::string message;
@@ -74,6 +82,7 @@ struct PlanarResult {
   double trig_conditioning = 0.0;          // docs/math.md §A.2 / §C.1
   std::vector<std::string> dropped_points; // ids dropped by BuildPlanarProblem (sorted, unique)
   double solve_time_ms = 0.0;              // wall clock: closed form + refinements
+  std::map<std::string, PlanarClockOffset> clock_offsets;  // by camera id; empty unless offsets were estimated
 
   // Diagnostics of the steps (not in the JSON).
   PlanarMotionSummary closed_form;

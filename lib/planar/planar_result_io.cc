@@ -53,6 +53,10 @@ std::string PlanarResultToJson(const PlanarResult& r) {
       const Eigen::Vector3d p = c.points.col(static_cast<Eigen::Index>(n));
       cj["points"][c.point_ids[n]] = {p.x(), p.y(), p.z()};
     }
+    if (const auto it = r.clock_offsets.find(c.id); it != r.clock_offsets.end()) {  // --estimate-time-offsets
+      cj["clock_offset_us"] = it->second.offset_us;
+      cj["clock_offset_std_us"] = it->second.std_us;
+    }
     j["cameras"].push_back(std::move(cj));
   }
   j["rms_px"] = r.rms_px;
@@ -130,6 +134,8 @@ PlanarResult ParsePlanarResult(const std::string& text, const std::string& what)
       c.point_ids.push_back(id);
       c.points.col(n++) = io::JsonToVector(p, 3, cw + " point '" + id + "'");
     }
+    if (cj.contains("clock_offset_us"))
+      r.clock_offsets[c.id] = {Number(cj, "clock_offset_us", cw), Number(cj, "clock_offset_std_us", cw)};
     r.solution.cameras.push_back(std::move(c));
   }
   r.rms_px = j.contains("rms_px") ? Number(j, "rms_px", what) : 0.0;

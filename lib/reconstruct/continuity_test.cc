@@ -18,20 +18,7 @@ using testing::SceneOptions;
 using testing::SyntheticRig;
 
 // Ground truth as a rig model: the true cameras and every object point for every camera.
-RigModel TruthModel(const SyntheticRig& rig) {
-  RigModel m;
-  for (int k = 0; k < rig.options().num_cameras; ++k) {
-    planar::PlanarCameraSolution c;
-    c.id = rig.CameraId(k);
-    c.P = rig.P(k);
-    c.rho = rig.P(k).row(0).leftCols<3>().norm();
-    for (const auto& [id, s] : rig.object_points()) c.SetPoint(id, s);
-    m.cameras[c.id] = c;
-    m.camera_weight[c.id] = 1;
-  }
-  m.windows_merged = 1;
-  return m;
-}
+RigModel TruthModel(const SyntheticRig& rig) { return testing::TruthRigModel(rig); }
 
 // The window mapped onto the reference by the alignment (planar::ApplyGauge).
 planar::PlanarMotionSolution Aligned(planar::PlanarMotionSolution w, const planar::PlanarAlignment& al) {
@@ -40,18 +27,7 @@ planar::PlanarMotionSolution Aligned(planar::PlanarMotionSolution w, const plana
 }
 
 io::Observations WindowObservations(const SyntheticRig& rig, int64_t t0, int frames, int64_t dt) {
-  io::Observations obs;
-  for (int k = 0; k < rig.options().num_cameras; ++k) {
-    obs.cameras.push_back({rig.CameraId(k), 640, 480, std::nullopt});
-    for (int f = 0; f < frames; ++f) {
-      io::ObservationFrame of;
-      of.utime = t0 + f * dt;
-      of.camera = rig.CameraId(k);
-      for (const auto& [id, s] : rig.object_points()) of.points[id] = rig.Project(k, s, of.utime);
-      obs.frames.push_back(of);
-    }
-  }
-  return obs;
+  return testing::TruthWindowObservations(rig, t0, frames, dt);
 }
 
 TEST(Continuity, RandomGaugeWindowsAreMappedBackExactly) {

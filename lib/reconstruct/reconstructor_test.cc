@@ -56,19 +56,7 @@ std::unique_ptr<Run> RunPipeline(const SyntheticRig& rig, const config::RigConfi
   return run;
 }
 
-RigModel TruthModel(const SyntheticRig& rig) {
-  RigModel m;
-  for (int k = 0; k < rig.options().num_cameras; ++k) {
-    planar::PlanarCameraSolution c;
-    c.id = rig.CameraId(k);
-    c.P = rig.P(k);
-    c.rho = rig.P(k).row(0).leftCols<3>().norm();
-    for (const auto& [id, s] : rig.object_points()) c.SetPoint(id, s);
-    m.cameras[c.id] = c;
-  }
-  m.windows_merged = 1;
-  return m;
-}
+RigModel TruthModel(const SyntheticRig& rig) { return testing::TruthRigModel(rig); }
 
 struct TrajectoryError {
   double max_angle = 0;   // rad

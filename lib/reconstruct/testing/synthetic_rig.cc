@@ -415,7 +415,7 @@ std::deque<sync::SyncedFrame> TruthSyncedFrames(const SyntheticRig& rig, int64_t
 io::Observations TruthWindowObservations(const SyntheticRig& rig, int64_t t0, int frames, int64_t dt) {
   io::Observations obs;
   for (int k = 0; k < rig.options().num_cameras; ++k) {
-    obs.cameras.push_back({rig.CameraId(k), rig.options().width, rig.options().height, std::nullopt});
+    obs.cameras.push_back({rig.CameraId(k), rig.options().width, rig.options().height, std::nullopt, {}});
     for (int f = 0; f < frames; ++f) {
       io::ObservationFrame of;
       of.utime = t0 + f * dt;

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
@@ -13,9 +14,9 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
 
-#include "refplane/refinement.h"
+#include "refplane/refplane_refinement.h"
 #include "refplane/refplane_solver.h"
-#include "refplane/scene.h"
+#include "refplane/refplane_scene.h"
 
 namespace rr = rigrecon::refplane;
 
@@ -73,7 +74,7 @@ Figures Of(const rr::Scene& s, const rr::RefPlaneResult& r, double rms) {
 
 rr::RefPlaneOptions Base() {
   rr::RefPlaneOptions o;
-  o.min_singular_value_ratio = 0;  // report every trial, also the near-critical TRA ones
+  o.max_predicted_error = std::numeric_limits<double>::infinity();  // report every trial (no status gate)
   return o;
 }
 

@@ -1,19 +1,21 @@
 // Band-structured visibility (each point seen by 5 consecutive views, the paper's Figs 13 / 17), noise 0.5 px:
 //   Peak RSS is that of the whole process (scene generation included): run one benchmark per process.
-//   BM_Solve/<path>/<m>/<n>: the whole SolveRefPlane (visibility check, one unit-ray solve, re-weighting),
-//     near-plane search off. Counters: observations, peak RSS (MB, of the process: run one size per process,
+//   BM_Solve/<path>/<m>/<n>/<c>: the whole SolveRefPlane (visibility check, one unit-ray solve, re-weighting,
+//     with c = 1 the noise-aware status's Jacobian factorisation, docs/math.md B.11), near-plane search off. Counters: observations, peak RSS (MB, of the process: run one size per process,
 //     --benchmark_filter), RMS.
 //   BM_NullSpace/<path>/<m>/<n>: one null-space solve of the assembled unit-ray S only.
 // Command (bench/RESULTS.md): build/bench/refplane_sparse_benchmark --benchmark_filter=<name> --benchmark_repetitions=3
 #include <sys/resource.h>
 
+#include <limits>
+
 #include <benchmark/benchmark.h>
 #include <Eigen/Dense>
 
-#include "refplane/geometry.h"
-#include "refplane/null_space.h"
+#include "refplane/refplane_geometry.h"
+#include "refplane/refplane_null_space.h"
 #include "refplane/refplane_solver.h"
-#include "refplane/scene.h"
+#include "refplane/refplane_scene.h"
 
 namespace rr = rigrecon::refplane;
 
@@ -43,18 +45,23 @@ void BM_Solve(benchmark::State& state) {
   o.path = path;
   o.near_plane = rr::NearPlaneMode::kNone;
   // Long bands are near-critical by nature (a chain of 5-view links bends cheaply: sigma5/sigma4 = 2.2 at
-  // 70 x 400, 1.05 at 200 x 2000 with 0.5 px): report the timing anyway.
-  o.min_singular_value_ratio = 0;
+  // 70 x 400, 1.05 at 200 x 2000 with 0.5 px): report the timing whatever the status.
+  o.max_predicted_error = std::numeric_limits<double>::infinity();
+  // 4th argument: the noise-aware status's Jacobian factorisation (docs/math.md B.11) on (1) or off (0), the
+  // same-run baseline of its cost.
+  o.predict_error = state.range(3) != 0;
   rr::RefPlaneSolver solver(o);
   rr::RefPlaneResult r;
   for (auto _ : state) {
     r = solver.Solve(s.views, s.reference);
     benchmark::DoNotOptimize(r.rms_px);
   }
-  if (!r.ok()) state.SkipWithError(r.message.c_str());
+  if (r.views.empty()) state.SkipWithError(r.message.c_str());
   state.counters["observations"] = r.num_observations;
   state.counters["rms_px"] = r.rms_px;
   state.counters["sv_ratio"] = r.singular_value_ratio;
+  state.counters["predicted_error"] = r.predicted_error;
+  state.counters["conditioning_ms"] = r.timings.conditioning_ms;
   state.counters["inverse_iterations"] = r.sparse_iterations;
   state.counters["converged"] = r.message.find("did not converge") == std::string::npos ? 1 : 0;
   state.counters["reweights"] = r.reweight_iterations;
@@ -95,8 +102,11 @@ void BM_NullSpace(benchmark::State& state) {
 }  // namespace
 
 // path: 0 dense, 1 sparse; views; points.
-BENCHMARK(BM_Solve)->Args({0, 35, 129})->Args({1, 35, 129})->Args({0, 70, 400})->Args({1, 70, 400})
-    ->Args({1, 200, 2000})->Args({1, 2000, 20000})->Unit(benchmark::kMillisecond)->Iterations(1);
+// BM_Solve: path; views; points; conditioning (B.11) off / on.
+BENCHMARK(BM_Solve)->ArgsProduct({{0}, {35}, {129}, {0, 1}})->ArgsProduct({{1}, {35}, {129}, {0, 1}})
+    ->ArgsProduct({{0}, {70}, {400}, {0, 1}})->ArgsProduct({{1}, {70}, {400}, {0, 1}})
+    ->ArgsProduct({{1}, {200}, {2000}, {0, 1}})->ArgsProduct({{1}, {2000}, {20000}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_NullSpace)->Args({0, 35, 129})->Args({1, 35, 129})->Args({0, 70, 400})->Args({1, 70, 400})
     ->Args({1, 200, 2000})->Args({1, 2000, 20000})->Unit(benchmark::kMillisecond)->Iterations(1);
 

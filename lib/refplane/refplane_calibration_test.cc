@@ -1,5 +1,5 @@
 // Metric mode from vanishing points over several views: constant intrinsics (joint LS) and the sign ambiguity of R
-// resolved by cheirality (calibration.h).
+// resolved by cheirality (refplane_calibration.h).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,9 +9,9 @@
 
 #include <Eigen/Dense>
 
-#include "refplane/alignment.h"
-#include "refplane/calibration.h"
-#include "refplane/scene.h"
+#include "refplane/refplane_alignment.h"
+#include "refplane/refplane_calibration.h"
+#include "refplane/refplane_scene.h"
 
 namespace rigrecon::refplane {
 namespace {

@@ -9,16 +9,16 @@
 #include "io/groundtruth.h"
 #include "io/json_util.h"
 #include "io/observations.h"
-#include "refplane/alignment.h"
-#include "refplane/geometry.h"
-#include "refplane/refinement.h"
-#include "refplane/result_io.h"
+#include "refplane/refplane_alignment.h"
+#include "refplane/refplane_geometry.h"
+#include "refplane/refplane_refinement.h"
+#include "refplane/refplane_result_io.h"
 
 namespace rigrecon::refplane {
 
 // --metric: K_j comes from the observations file. R_j is not in that file, so it is taken from the reference
 // square itself (the common case: the reference is an AprilTag, whose corners form a square): with K known the
-// homography of the square gives R_camera_square (geometry.h RotationFromSquare; sign: square in front). The
+// homography of the square gives R_camera_square (refplane_geometry.h RotationFromSquare; sign: square in front). The
 // metric frame is then the square's frame (libapriltag corner order: x towards corner 1-from-0, y towards
 // corner 0-from-3, z into the tag), centred on the square, its side = --reference-size. The linear method
 // then runs with p' = R^T K^-1 x (B.7) and the reference corners are ordinary points.
@@ -42,6 +42,8 @@ int RunSolveCommand(const SolveCommandArgs& a) {
     throw InputError("--near-plane must be none, iterative or threshold");
   }
   if (a.unit_rays) o.weighting = Weighting::kUnitRays;
+  o.pixel_sigma = a.sigma;
+  if (a.max_predicted_error > 0) o.max_predicted_error = a.max_predicted_error;
   if (a.metric) {
     o.metric = true;
     o.metric_reference_side = a.reference_size;
@@ -60,14 +62,18 @@ int RunSolveCommand(const SolveCommandArgs& a) {
   o.Check();
   RefPlaneSolver solver(o);
   RefPlaneResult r = solver.Solve(views, reference);
-  if (a.refine && r.ok()) {
+  if (a.refine) {
+    // Whenever the linear result is finite and complete, whatever its status (refplane_refinement.h).
     const RefineSummary s = RefineRefPlane(views, &r);
-    std::fprintf(stderr, "refine: %s (rms %.6g -> %.6g px)\n", s.message.c_str(), s.rms_before_px, s.rms_after_px);
+    std::fprintf(stderr, "refine: %s: %s (rms %.6g -> %.6g px), status %s -> %s%s%s\n", RefineOutcomeName(s.outcome),
+                 s.message.c_str(), s.rms_before_px, s.rms_after_px, StatusName(s.status_before),
+                 StatusName(s.status_after), r.status_change.empty() ? "" : ": ", r.status_change.c_str());
   }
   WriteRefPlaneResult(r, a.out);
-  std::printf("refplane: %s%s%s  views %d  points %d  observations %d  rms %.6g px  sv ratio %.4g  %s path  %.2f ms\n",
+  std::printf("refplane: %s%s%s  views %d  points %d  observations %d  rms %.6g px  sv ratio %.4g  predicted error %.3g  %s path  %.2f ms\n",
               r.status_name(), r.message.empty() ? "" : ": ", r.message.c_str(), r.num_views, r.num_points,
-              r.num_observations, r.rms_px, r.singular_value_ratio, SolverPathName(r.path_used), r.timings.total_ms);
+              r.num_observations, r.rms_px, r.singular_value_ratio, r.predicted_error, SolverPathName(r.path_used),
+              r.timings.total_ms);
   return r.ok() ? 0 : 1;
 }
 
@@ -146,6 +152,11 @@ void RegisterSolveCommand(CLI::App& app) {
   sub->add_option("--path", args->path, "null-space solver: auto | dense | sparse");
   sub->add_option("--near-plane", args->near_plane, "near-plane points: iterative | threshold | none");
   sub->add_flag("--unit-rays", args->unit_rays, "the paper's unit-ray cost only (no re-weighting)");
+  sub->add_option("--sigma", args->sigma, "pixel noise (px) the status assumes; 0: estimated from the residuals")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--max-predicted-error", args->max_predicted_error,
+                  "ILL_CONDITIONED above this predicted relative 3-D error (docs/math.md B.11; default 0.05)")
+      ->check(CLI::PositiveNumber);
   sub->callback([args] { SetExitCodeOfLastCommand(RunSolveCommand(*args)); });
 }
 

@@ -1,8 +1,9 @@
 // Subcommands of the batch tools (tools/solve, tools/eval pick them up through target rigrecon::refplane_cli):
 //   rigrecon-solve refplane --in OBS.json --reference ID,ID,ID,ID|TAG --out RESULT.json [--metric] [--refine]
 //   rigrecon-eval  refplane --result RESULT.json --truth TRUTH.json [--alignment auto|projective|similarity]
-// Callbacks throw rigrecon::InputError for bad input (exit 2) and set exit code 1 when the solver status is not
-// OK or a requested error bound is exceeded.
+// Callbacks throw rigrecon::InputError for bad input (exit 2) and set exit code 1 when the final status (after
+// --refine when given, which runs whenever the linear result is finite and complete) is not OK or a requested
+// error bound is exceeded.
 #pragma once
 
 #include <string>
@@ -25,6 +26,8 @@ struct SolveCommandArgs {
   std::string path = "auto";  // auto | dense | sparse
   std::string near_plane = "iterative";  // none | iterative | threshold
   bool unit_rays = false;     // the paper's weighting only (no re-weighting)
+  double sigma = 0;           // RefPlaneOptions::pixel_sigma (0: from the residuals)
+  double max_predicted_error = 0;  // > 0: RefPlaneOptions::max_predicted_error
 };
 int RunSolveCommand(const SolveCommandArgs& args);
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <set>
@@ -11,8 +12,8 @@
 #include <Eigen/Dense>
 
 #include "common/check.h"
-#include "refplane/geometry.h"
-#include "refplane/null_space.h"
+#include "refplane/refplane_geometry.h"
+#include "refplane/refplane_null_space.h"
 
 namespace rigrecon::refplane {
 
@@ -27,8 +28,33 @@ const char* StatusName(Status status) {
     case Status::kCriticalConfiguration: return "CRITICAL_CONFIGURATION";
     case Status::kIllConditioned: return "ILL_CONDITIONED";
     case Status::kNumericalFailure: return "NUMERICAL_FAILURE";
+    case Status::kNotConverged: return "NOT_CONVERGED";
   }
   return "UNKNOWN";
+}
+
+const char* RefineOutcomeName(RefineOutcome outcome) {
+  switch (outcome) {
+    case RefineOutcome::kNotRequested: return "not_requested";
+    case RefineOutcome::kNotRefinable: return "not_refinable";
+    case RefineOutcome::kConverged: return "converged";
+    case RefineOutcome::kNotConverged: return "not_converged";
+    case RefineOutcome::kWorse: return "worse";
+    case RefineOutcome::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+std::string RefPlaneResult::BriefReport() const {
+  std::ostringstream out;
+  out << "refplane " << FrameKindName(frame_kind) << ": " << status_name();
+  if (refine_outcome != RefineOutcome::kNotRequested)
+    out << " (linear " << StatusName(linear_status) << ", refinement " << RefineOutcomeName(refine_outcome) << ")";
+  out << ", views " << num_views << "/" << num_views_given << ", points " << num_points << "/" << num_points_given
+      << ", observations " << num_observations << ", rms " << rms_px << " px, predicted 3-D error " << predicted_error
+      << " (sigma " << sigma_px << " px" << (sigma_configured ? ", configured" : ", from residuals") << "), "
+      << timings.total_ms << " ms";
+  return out.str();
 }
 
 const char* SolverPathName(SolverPath path) {
@@ -56,6 +82,8 @@ void RefPlaneOptions::Check() const {
   if (parallax_max_views < 2) fail("parallax_max_views must be >= 2");
   if (!(rank_tolerance > 0 && rank_tolerance < 1)) fail("rank_tolerance must be in (0, 1)");
   if (!(min_singular_value_ratio >= 0)) fail("min_singular_value_ratio must be >= 0");
+  if (!(pixel_sigma >= 0) || !std::isfinite(pixel_sigma)) fail("pixel_sigma must be >= 0 (0: from the residuals)");
+  if (!(max_predicted_error > 0)) fail("max_predicted_error must be > 0");
   if (!(reference_collinearity_tolerance >= 0)) fail("reference_collinearity_tolerance must be >= 0");
   if (sparse_max_iterations < 1) fail("sparse_max_iterations must be >= 1");
   if (!(sparse_tolerance > 0)) fail("sparse_tolerance must be > 0");
@@ -320,6 +348,46 @@ class Core {
     return e;
   }
 
+  // Noise-aware conditioning (docs/math.md §B.11) of an estimate: the pixel Jacobian J (2N x 3(n+m)) of the
+  // points in S, rows (1/y3) [1 0 -y1/y3; 0 1 -y2/y3] H_j at y = H_j (P_i - Q_j), has 4 exact zeros (the
+  // translations and the scale z itself); a pixel error e moves the solution by dz = -J^+ e, whose component
+  // along the k-th right singular vector has std sigma / s_k. Returns s_5, s_6, ... times |z| (z centred),
+  // i.e. px per unit relative change; empty when the Jacobian could not be factorised.
+  std::vector<double> RelativeJacobianSingularValues(const Estimate& e) const {
+    const int n_all = static_cast<int>(pb_.point_ids.size());
+    const int m = static_cast<int>(pb_.views.size());
+    std::vector<int> compact(n_all, -1);
+    int n = 0;
+    for (int i = 0; i < n_all; ++i)
+      if (e.used[i]) compact[i] = n++;
+    internal::NullSpaceProblem jp;
+    jp.num_points = n;
+    jp.num_views = m;
+    Eigen::VectorXd z(3 * (n + m));
+    for (int i = 0; i < n_all; ++i)
+      if (compact[i] >= 0) z.segment<3>(3 * compact[i]) = e.X[i].head<3>() / e.X[i][3];
+    for (int j = 0; j < m; ++j) z.segment<3>(3 * n + 3 * j) = e.Q[j];
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int k = 0; k < n + m; ++k) mean += z.segment<3>(3 * k) / (n + m);
+    for (int k = 0; k < n + m; ++k) z.segment<3>(3 * k) -= mean;
+    for (int j = 0; j < m; ++j) {
+      for (const Obs& o : pb_.views[j].obs) {
+        if (compact[o.point] < 0) continue;
+        const Eigen::Vector3d y = pb_.views[j].H * (z.segment<3>(3 * compact[o.point]) - z.segment<3>(3 * n + 3 * j));
+        if (!(std::abs(y[2]) > 0)) return {};
+        Eigen::Matrix<double, 2, 3> jac;
+        jac << 1, 0, -y[0] / y[2], 0, 1, -y[1] / y[2];
+        jp.blocks.push_back({compact[o.point], j, jac * pb_.views[j].H / y[2]});
+      }
+    }
+    const internal::NullSpaceSolution ns = NullSpace(jp, PathFor(jp.num_unknowns()));
+    if (!ns.ok || ns.smallest_singular_values.size() < 5) return {};
+    std::vector<double> out;
+    for (size_t k = 4; k < ns.smallest_singular_values.size(); ++k)
+      out.push_back(ns.smallest_singular_values[k] * z.norm());
+    return out;
+  }
+
  private:
   // Points and centres from the null vector (undoing B), sign, excluded points, RMS.
   void Extract(const std::vector<int>& compact, const Eigen::Matrix3d& binv, Estimate* e) const {
@@ -443,9 +511,16 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
   RefPlaneResult res;
   res.reference = reference;
   res.frame_kind = opt.metric ? FrameKind::kMetric : FrameKind::kProjective;
+  res.num_views_given = static_cast<int>(views.size());
+  {
+    std::set<std::string> ids;
+    for (const View& v : views)
+      for (const auto& [id, x] : v.points) ids.insert(id);
+    res.num_points_given = static_cast<int>(ids.size());
+  }
   auto finish = [&](Status st, std::string msg) -> RefPlaneResult {
-    res.status = st;
-    res.message = std::move(msg);
+    res.status = res.linear_status = st;
+    res.message = res.linear_message = std::move(msg);
     res.timings.total_ms = MsSince(t_start);
     return std::move(res);
   };
@@ -671,6 +746,11 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
   res.singular_value_ratio_final = svf.size() >= 5 ? svf[4] / std::max(svf[3], 1e-300) : 0.0;
   res.null_space_dimension = NullDimension(e.ns_unit, opt.rank_tolerance);
 
+  t0 = Clock::now();
+  const std::vector<double> jacobian_sv =
+      opt.predict_error ? core.RelativeJacobianSingularValues(e) : std::vector<double>{0.0};
+  res.timings.conditioning_ms = MsSince(t0);
+
   // 6. Metric gauge.
   if (opt.metric) {
     std::vector<int> refs;
@@ -735,7 +815,31 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
     res.views.push_back(std::move(vr));
   }
 
-  // 8. Status (B.10 / Sec 5).
+  // 8. Noise-aware conditioning (docs/math.md §B.11), on the estimate before the metric gauge (same S columns).
+  {
+    double sum = 0;
+    int cnt = 0, n_used = 0;
+    for (int i = 0; i < n; ++i) n_used += e.used[i] ? 1 : 0;
+    for (size_t j = 0; j < pb.views.size(); ++j)
+      for (const Obs& o : pb.views[j].obs)
+        if (e.used[o.point]) {
+          sum += (Dehomogenize(Project(pb.views[j].H, e.X[o.point], e.Q[j])) - o.px).squaredNorm();
+          ++cnt;
+        }
+    const double redundancy = 2.0 * cnt - (3.0 * (n_used + res.num_views) - 4.0);
+    res.sigma_configured = opt.pixel_sigma > 0;
+    res.sigma_px = res.sigma_configured ? opt.pixel_sigma : std::sqrt(sum / std::max(redundancy, 1.0));
+    res.jacobian_singular_values = jacobian_sv;
+    double inv2 = 0;
+    for (double sk : jacobian_sv) inv2 += 1.0 / std::max(sk * sk, 1e-300);
+    res.predicted_error = jacobian_sv.empty() ? std::numeric_limits<double>::infinity() : res.sigma_px * std::sqrt(inv2);
+    if ((res.sigma_px == 0 && !jacobian_sv.empty()) || !opt.predict_error) res.predicted_error = 0;
+    if (!opt.predict_error) res.jacobian_singular_values.clear();
+    res.predicted_error_linear = res.predicted_error;
+    res.max_predicted_error = opt.max_predicted_error;
+  }
+
+  // 9. Status (B.10 / Sec 5).
   std::ostringstream msg;
   if (!e.ns_unit.message.empty()) msg << e.ns_unit.message << "; ";
   if (!e.ns.message.empty() && e.ns.message != e.ns_unit.message) msg << e.ns.message << "; ";
@@ -758,15 +862,20 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
     const std::string why = DescribeCritical(pb, views, par);
     msg << "null space of S has dimension " << res.null_space_dimension << " > 4 although the visibility suffices"
         << (why.empty() ? std::string(" (configuration not recognised)") : ": " + why);
-  } else if (opt.min_singular_value_ratio > 0 && res.singular_value_ratio < opt.min_singular_value_ratio) {
-    st = Status::kIllConditioned;
-    const std::string why = DescribeCritical(pb, views, par);
-    msg << "singular value ratio " << res.singular_value_ratio << " < " << opt.min_singular_value_ratio
-        << ": the solution is not separated from the next null direction (near-critical configuration"
-        << (why.empty() ? std::string(")") : ": " + why + ")");
   } else if (!std::isfinite(res.rms_px)) {
     st = Status::kNumericalFailure;
     msg << "non-finite reprojection error";
+  } else if (!(res.predicted_error <= opt.max_predicted_error)) {
+    st = Status::kIllConditioned;
+    const std::string why = DescribeCritical(pb, views, par);
+    msg << "predicted 3-D error " << res.predicted_error << " of the scene > " << opt.max_predicted_error
+        << " (docs/math.md B.11: sigma " << res.sigma_px << " px " << (res.sigma_configured ? "configured" : "from residuals")
+        << ", weakest direction s_5 = " << (res.jacobian_singular_values.empty() ? 0.0 : res.jacobian_singular_values[0])
+        << " px per unit relative change): near-critical configuration" << (why.empty() ? std::string() : ": " + why);
+  } else if (opt.min_singular_value_ratio > 0 && res.singular_value_ratio < opt.min_singular_value_ratio) {
+    st = Status::kIllConditioned;
+    msg << "singular value ratio " << res.singular_value_ratio << " < " << opt.min_singular_value_ratio
+        << " (legacy gate min_singular_value_ratio)";
   }
   std::string m = msg.str();
   if (m.size() >= 2 && m.compare(m.size() - 2, 2, "; ") == 0) m.resize(m.size() - 2);

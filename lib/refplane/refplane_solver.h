@@ -26,7 +26,7 @@
 // projective depth, so the iteration minimises a sequence of linearised reprojection errors (the same idea
 // as iterative linear triangulation). The first solve always uses unit rays. With a perfect basis its fixed
 // point is the maximum-likelihood estimate of the method's own model P_j = H_j [I | -Q_j] (bundle adjustment
-// that keeps H_j, RefineOptions::keep_basis, does not move it; expected RMS MlExpectedRmsExactBasis, scene.h).
+// that keeps H_j, RefineOptions::keep_basis, does not move it; expected RMS MlExpectedRmsExactBasis, refplane_scene.h).
 // Sturm-Triggs and the free-camera bundle adjustment reach a lower RMS on the non-reference points only by
 // letting the cameras miss the (exact) reference points; against the noise-free image points they are less
 // accurate (bench/RESULTS.md, ## refplane). One re-solve reaches the fixed point at sigma <= 1 px.
@@ -79,8 +79,9 @@ enum class Status {
   kDegenerateReference,      // three of the four reference image points collinear in a view
   kInsufficientVisibility,   // rank of S for generic points with this visibility < 3(n+m) - 4 (Sec 5, Eq 27)
   kCriticalConfiguration,    // data rank-deficient although visibility suffices (Thm 1, Thm 3, B.10)
-  kIllConditioned,           // singular value ratio below Options::min_singular_value_ratio
+  kIllConditioned,           // predicted 3-D error above Options::max_predicted_error (docs/math.md §B.11)
   kNumericalFailure,         // a factorisation or iteration failed (should not happen)
+  kNotConverged,             // refinement (RefineRefPlane) ran out of iterations: result usable, not optimal
 };
 const char* StatusName(Status status);
 
@@ -159,15 +160,26 @@ struct RefPlaneOptions {
   // Relative singular value (sigma / sigma_max) below which a singular value counts as zero: rank decisions of
   // the generic test and the null-space dimension of the data. Roundoff gives ~1e-15; generic data >> 1e-9.
   double rank_tolerance = 1e-9;
-  // Status kIllConditioned below this ratio sigma(5th last) / sigma(4th last) (B.3). Noise-free ~1e13; the
-  // paper's near-critical TRA sequence gives < 3 at 1 px noise, an exactly critical configuration (Thm 3 b) with
-  // 0.5 px noise 1.9. 0 disables the test.
-  double min_singular_value_ratio = 3.0;
+  // Noise-aware status (docs/math.md §B.11): kIllConditioned when the predicted relative 3-D error
+  //   predicted_error = sigma * sqrt(sum_{k>=5} 1/s_k^2) / |z|
+  // exceeds max_predicted_error, s_k the singular values of the pixel Jacobian of the final estimate (4 exact
+  // zeros: translations and scale), z the stacked points and centres (centred), sigma the pixel noise:
+  // pixel_sigma when > 0, else estimated from the residual (rms * sqrt(2N / (2N - 3(n+m) + 4))). Relative to
+  // the RMS spread of points and centres; first order, so it is a lower bound near a critical configuration.
+  double pixel_sigma = 0;              // px per coordinate; 0: estimate from the residual
+  double max_predicted_error = 0.05;
+  // false: skip the Jacobian factorisation (one more null-space solve of the same pattern) and the test; for
+  // measuring its cost (bench/refplane_sparse). predicted_error is then 0.
+  bool predict_error = true;
+  // Legacy fixed gate (before §B.11): kIllConditioned also when sigma(5th last) / sigma(4th last) of the
+  // unit-ray S is below this. It grows with 1/sqrt(#observations) and not with the error (§B.11), so it is off
+  // by default; 0 disables it.
+  double min_singular_value_ratio = 0;
   // Reference homography: three reference points count as collinear when the normalised determinant
   // |det[p_a p_b p_c]| (Hartley-normalised unit vectors) is below this.
   double reference_collinearity_tolerance = 1e-6;
 
-  // Sparse path (block inverse iteration on S^T S + shift I with CHOLMOD; see sparse_null_space.h).
+  // Sparse path (block inverse iteration on S^T S + shift I with CHOLMOD; see refplane_null_space.h).
   int sparse_max_iterations = 300;
   double sparse_tolerance = 1e-14;       // relative change of the Ritz vector / values
 
@@ -194,13 +206,34 @@ struct RefPlaneTimings {
   double visibility_check_ms = 0;
   double near_plane_ms = 0;     // parallax ranking and the exclusion search (includes its solves)
   double null_space_ms = 0;     // assembling S and the null-space solves of the final estimate
+  double conditioning_ms = 0;   // the pixel Jacobian's singular values (§B.11)
 };
+
+// What the refinement (RefineRefPlane, refplane_refinement.h) did to a result.
+enum class RefineOutcome {
+  kNotRequested,  // linear result only
+  kNotRefinable,  // the linear result is not finite and complete (no estimate to start from)
+  kConverged,     // refined; Ceres converged and the RMS did not grow
+  kNotConverged,  // refined result kept, but Ceres stopped at its iteration limit (status kNotConverged)
+  kWorse,         // the refined RMS was higher: linear result kept
+  kFailed,        // Ceres failed: linear result kept
+};
+const char* RefineOutcomeName(RefineOutcome outcome);
 
 struct RefPlaneResult {
   Status status = Status::kNumericalFailure;
   std::string message;
   const char* status_name() const { return StatusName(status); }
   bool ok() const { return status == Status::kOk; }
+  // One line: status, inputs used / given, RMS, predicted error, refinement, time (Ceres' BriefReport manner).
+  std::string BriefReport() const;
+
+  // Before refinement: the linear solver's own status (equal to status when not refined); the refinement's
+  // outcome and why the status changed (empty when it did not).
+  Status linear_status = Status::kNumericalFailure;
+  std::string linear_message;
+  RefineOutcome refine_outcome = RefineOutcome::kNotRequested;
+  std::string status_change;
 
   FrameKind frame_kind = FrameKind::kProjective;
   std::array<std::string, 4> reference;
@@ -229,13 +262,23 @@ struct RefPlaneResult {
   SolverPath path_used = SolverPath::kAuto;
   int reweight_iterations = 0;
   int sparse_iterations = 0;
+  // Noise-aware status (§B.11): the pixel noise it assumed, whether that was configured, the predicted relative
+  // 3-D error (after refinement: rescaled by the refined residual), the singular values s_5, s_6, ... of the
+  // pixel Jacobian times |z| (px per unit relative change, ascending).
+  double sigma_px = 0;
+  bool sigma_configured = false;
+  double predicted_error = 0;
+  double predicted_error_linear = 0;
+  double max_predicted_error = 0;     // the limit the status was judged against (Options::max_predicted_error)
+  std::vector<double> jacobian_singular_values;
   std::map<std::string, double> parallax_px; // B.5 parallax of every used point
   double rms_px = 0;                         // RMS reprojection error over non-reference observations (B.4)
   double rms_px_unit_rays = 0;               // RMS of the first (unit-ray) solve
-  bool refined = false;                      // bundle adjustment applied (bundle_adjustment.h)
+  bool refined = false;                      // bundle adjustment applied (refplane_refinement.h)
   double rms_px_before_refine = 0;           // rms_px of the linear solution
 
   int num_views = 0, num_points = 0, num_observations = 0;  // inputs used (observations: non-reference)
+  int num_views_given = 0, num_points_given = 0;            // inputs passed to Solve() (points: distinct ids)
   RefPlaneTimings timings;
 };
 

@@ -4,10 +4,10 @@
 
 #include <Eigen/Dense>
 
-#include "refplane/alignment.h"
-#include "refplane/geometry.h"
+#include "refplane/refplane_alignment.h"
+#include "refplane/refplane_geometry.h"
 #include "refplane/refplane_solver.h"
-#include "refplane/scene.h"
+#include "refplane/refplane_scene.h"
 
 namespace rigrecon::refplane {
 namespace {

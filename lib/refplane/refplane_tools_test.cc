@@ -13,12 +13,12 @@
 #include "io/groundtruth.h"
 #include "io/json_util.h"
 #include "io/observations.h"
-#include "refplane/alignment.h"
-#include "refplane/geometry.h"
-#include "refplane/refinement.h"
+#include "refplane/refplane_alignment.h"
+#include "refplane/refplane_geometry.h"
+#include "refplane/refplane_refinement.h"
 #include "refplane/refplane_cli.h"
-#include "refplane/result_io.h"
-#include "refplane/scene.h"
+#include "refplane/refplane_result_io.h"
+#include "refplane/refplane_scene.h"
 
 namespace rigrecon::refplane {
 namespace {

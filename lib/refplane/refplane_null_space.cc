@@ -1,4 +1,4 @@
-#include "refplane/null_space.h"
+#include "refplane/refplane_null_space.h"
 
 #include <algorithm>
 #include <cmath>

@@ -24,14 +24,17 @@ struct RefineOptions {
   // Projective: keep the basis, i.e. P_j = H_j [I | -Q_j] with H_j of the linear result fixed, refining only the
   // centres Q_j and the points (the model of the linear method; the reference points are reproduced exactly).
   // With a perfect basis (noise-free reference points) this is the maximum-likelihood estimate: 3m + 3n - 4
-  // free parameters, expected RMS MlExpectedRmsExactBasis (scene.h). Ignored in metric mode.
+  // free parameters, expected RMS MlExpectedRmsExactBasis (refplane_scene.h). Ignored in metric mode.
   bool keep_basis = false;
   void Check() const;                    // throws InputError
 };
 
 struct RefineSummary {
-  bool ok = false;
+  bool ok = false;           // the refined result replaced the linear one (outcome kConverged or kNotConverged)
   std::string message;
+  RefineOutcome outcome = RefineOutcome::kNotRefinable;
+  Status status_before = Status::kNumericalFailure;  // the linear status
+  Status status_after = Status::kNumericalFailure;   // the result's status after the call
   double rms_before_px = 0;
   double rms_after_px = 0;   // over the same observations as rms_before_px (non-reference in projective mode)
   double rms_all_px = 0;     // over all observations incl. the reference points
@@ -40,8 +43,16 @@ struct RefineSummary {
 };
 
 // Updates result (points, plane_points, views' P and centres, rms_px, refined, rms_px_before_refine) in place.
-// Does nothing and returns ok = false when result is not OK. Never throws.
+// Runs whenever the linear result is finite and complete (IsRefinable), whatever its status, and re-judges the
+// status afterwards (docs/math.md §B.11): the predicted error is rescaled by the refined residual when sigma was
+// estimated from the residuals, so a linear result ILL_CONDITIONED only because the linear residual is inflated
+// becomes OK; CRITICAL_CONFIGURATION stays (the data do not determine the scene). Sets result->linear_status,
+// refine_outcome and status_change. Ceres stopping at max_iterations: refined result kept, status
+// NOT_CONVERGED; a higher RMS or a Ceres failure: linear result kept, outcome kWorse / kFailed. Never throws.
 RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* result, const RefineOptions& options = {});
+// A linear result the refinement can start from: status OK, ILL_CONDITIONED or CRITICAL_CONFIGURATION (a full
+// estimate was computed), >= 2 views, >= 1 point, every camera and point finite.
+bool IsRefinable(const RefPlaneResult& result);
 
 // Sturm-Triggs projective factorisation (B.8) for full visibility: per-view Hartley normalisation, unit
 // homogeneous points, depths 1, then repeat {balance (3 sweeps rows/columns), rank-4 SVD, depth update} until

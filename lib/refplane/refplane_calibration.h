@@ -12,7 +12,7 @@
 //    its rays are inconsistent, RMS 30-80 px noise-free). The final choice is checked by a full solve.
 //    The common choice of all views (R_j -> R_j D, D = diag(+-1) with det D = +1) is a rotation of the world
 //    frame by 180 deg about an axis, a gauge no image measurement fixes: the first view's choice is the one of
-//    its signed vanishing points (ChooseSigns in geometry.cc), or its hint.
+//    its signed vanishing points (ChooseSigns in refplane_geometry.cc), or its hint.
 //
 // Why the joint LS and not the average of the per-view (f, u0, v0): per view the 3 constraints determine the 4
 // homogeneous unknowns exactly, so each view's K carries all of its noise, and f = sqrt(w33/w11 - u0^2 - v0^2)

@@ -1,4 +1,4 @@
-#include "refplane/alignment.h"
+#include "refplane/refplane_alignment.h"
 
 #include <cmath>
 #include <limits>

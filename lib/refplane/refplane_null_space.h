@@ -1,5 +1,5 @@
 // Null space of the reference-plane matrix S (docs/math.md §B.2-B.3), dense and sparse. Internal to lib/refplane:
-// no SuiteSparse type appears here (the CHOLMOD state lives behind a pointer in null_space.cc).
+// no SuiteSparse type appears here (the CHOLMOD state lives behind a pointer in refplane_null_space.cc).
 //
 // S (2 #obs x 3(n+m)) is given as observation blocks: block (i, j, A) is the 2x3 matrix A placed at +A in
 // the columns of point i (3i..3i+2) and at -A in the columns of centre j (3n+3j..3n+3j+2), so its residual is

@@ -1,4 +1,4 @@
-#include "refplane/calibration.h"
+#include "refplane/refplane_calibration.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include <Eigen/Dense>
 
-#include "refplane/geometry.h"
+#include "refplane/refplane_geometry.h"
 
 namespace rigrecon::refplane {
 

@@ -11,7 +11,7 @@
 #include <Eigen/Core>
 
 #include "refplane/refplane_solver.h"
-#include "refplane/scene.h"
+#include "refplane/refplane_scene.h"
 
 namespace rigrecon::refplane {
 

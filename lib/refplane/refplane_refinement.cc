@@ -1,15 +1,16 @@
-#include "refplane/refinement.h"
+#include "refplane/refplane_refinement.h"
 
 #include <chrono>
 #include <cmath>
 #include <set>
+#include <sstream>
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 #include <Eigen/Dense>
 
 #include "common/check.h"
-#include "refplane/geometry.h"
+#include "refplane/refplane_geometry.h"
 
 namespace rigrecon::refplane {
 
@@ -89,11 +90,72 @@ double RmsAll(const RefPlaneResult& r, const std::vector<View>& views) {
 
 }  // namespace
 
+bool IsRefinable(const RefPlaneResult& r) {
+  if (r.status != Status::kOk && r.status != Status::kIllConditioned && r.status != Status::kCriticalConfiguration)
+    return false;
+  if (r.views.size() < 2 || r.points.empty()) return false;
+  for (const ViewResult& v : r.views)
+    if (!v.P.allFinite() || !v.center.allFinite()) return false;
+  for (const auto& [id, x] : r.points)
+    if (!x.allFinite()) return false;
+  for (const auto& [id, x] : r.plane_points)
+    if (!x.allFinite()) return false;
+  return true;
+}
+
+namespace {
+// The status of a refined result (docs/math.md §B.11): the conditioning is the geometry's, the noise estimate
+// the refined residual's when it was estimated.
+void JudgeRefined(const RefineSummary& s, RefPlaneResult* r) {
+  if (r->linear_status == Status::kCriticalConfiguration) {
+    r->status = r->linear_status;
+    r->message = r->linear_message;
+    return;
+  }
+  if (!r->sigma_configured && s.rms_before_px > 0) {
+    r->sigma_px *= s.rms_after_px / s.rms_before_px;
+    r->predicted_error = r->predicted_error_linear * s.rms_after_px / s.rms_before_px;
+  }
+  std::ostringstream msg;
+  if (s.outcome == RefineOutcome::kNotConverged) {
+    r->status = Status::kNotConverged;
+    msg << "refinement stopped after " << s.iterations << " iterations without converging (rms " << s.rms_before_px
+        << " -> " << s.rms_after_px << " px)";
+  } else if (!(r->predicted_error <= r->max_predicted_error)) {
+    r->status = Status::kIllConditioned;
+    msg << "after refinement: predicted 3-D error " << r->predicted_error << " of the scene > " << r->max_predicted_error
+        << " (docs/math.md B.11, sigma " << r->sigma_px << " px)";
+  } else {
+    r->status = Status::kOk;
+  }
+  r->message = msg.str();
+  if (r->status != r->linear_status) {
+    std::ostringstream why;
+    why << StatusName(r->linear_status) << " -> " << StatusName(r->status) << ": ";
+    if (r->status == Status::kNotConverged) {
+      why << "the refinement did not converge";
+    } else {
+      why << "the refined residual " << s.rms_after_px << " px (linear " << s.rms_before_px
+          << " px) puts the predicted 3-D error at " << r->predicted_error << " (linear " << r->predicted_error_linear
+          << ", limit " << r->max_predicted_error << ")";
+    }
+    r->status_change = why.str();
+  }
+}
+}  // namespace
+
 RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* result, const RefineOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   RefineSummary s;
-  if (result == nullptr || !result->ok()) {
-    s.message = "nothing to refine: the linear result is not OK";
+  if (result == nullptr) {
+    s.message = "no result";
+    return s;
+  }
+  s.status_before = s.status_after = result->status;
+  result->refine_outcome = RefineOutcome::kNotRefinable;
+  if (!IsRefinable(*result)) {
+    s.message = std::string("nothing to refine: the linear result (") + result->status_name() +
+                ") is not finite and complete";
     return s;
   }
   for (const ViewResult& v : result->views) {
@@ -102,6 +164,8 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
       return s;
     }
   }
+  // From here on a Ceres failure or a worse RMS keeps the linear result: outcome kFailed / kWorse.
+  s.outcome = result->refine_outcome = RefineOutcome::kFailed;
   s.rms_before_px = ReprojectionRms(*result, views);
   const bool metric = result->frame_kind == FrameKind::kMetric;
   const bool keep_basis = !metric && options.keep_basis;
@@ -196,6 +260,7 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
   s.iterations = static_cast<int>(summary.iterations.size());
   if (!summary.IsSolutionUsable()) {
     s.message = "ceres: " + summary.message;
+    result->status_change = "refinement failed (" + s.message + "): linear result kept";
     return s;
   }
   // Write back.
@@ -234,12 +299,19 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
   s.rms_after_px = out.rms_px;
   s.rms_all_px = RmsAll(out, views);
   if (!(s.rms_after_px <= s.rms_before_px * (1 + 1e-9) + 1e-12) && !options.refine_reference_points) {
-    s.message = "refinement did not lower the RMS; linear result kept";
+    s.message = "refinement did not lower the RMS (" + std::to_string(s.rms_before_px) + " -> " +
+                std::to_string(s.rms_after_px) + " px); linear result kept";
+    s.outcome = result->refine_outcome = RefineOutcome::kWorse;
+    result->status_change = s.message;
     s.rms_after_px = s.rms_before_px;
     s.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return s;
   }
+  s.outcome = out.refine_outcome =
+      summary.termination_type == ceres::CONVERGENCE ? RefineOutcome::kConverged : RefineOutcome::kNotConverged;
+  JudgeRefined(s, &out);
   *result = std::move(out);
+  s.status_after = result->status;
   s.ok = true;
   s.message = summary.BriefReport();
   s.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -1,4 +1,4 @@
-#include "refplane/result_io.h"
+#include "refplane/refplane_result_io.h"
 
 #include <sstream>
 
@@ -13,10 +13,17 @@ namespace {
 constexpr const char* kFormat = "rigrecon.refplane_result/1";
 
 Status StatusFromName(const std::string& name, const std::string& what) {
-  for (int s = 0; s <= static_cast<int>(Status::kNumericalFailure); ++s) {
+  for (int s = 0; s <= static_cast<int>(Status::kNotConverged); ++s) {
     if (name == StatusName(static_cast<Status>(s))) return static_cast<Status>(s);
   }
   throw InputError(what + ": unknown status \"" + name + "\"");
+}
+
+RefineOutcome RefineOutcomeFromName(const std::string& name, const std::string& what) {
+  for (int s = 0; s <= static_cast<int>(RefineOutcome::kFailed); ++s) {
+    if (name == RefineOutcomeName(static_cast<RefineOutcome>(s))) return static_cast<RefineOutcome>(s);
+  }
+  throw InputError(what + ": unknown refine_outcome \"" + name + "\"");
 }
 }  // namespace
 
@@ -58,12 +65,24 @@ std::string RefPlaneResultToJson(const RefPlaneResult& r) {
   j["visibility_dofs"] = r.visibility_dofs;
   j["path"] = SolverPathName(r.path_used);
   j["reweight_iterations"] = r.reweight_iterations;
-  j["inputs"] = {{"views", r.num_views}, {"points", r.num_points}, {"observations", r.num_observations}};
+  j["inputs"] = {{"views", r.num_views}, {"points", r.num_points}, {"observations", r.num_observations},
+                 {"views_given", r.num_views_given}, {"points_given", r.num_points_given}};
+  j["linear_status"] = StatusName(r.linear_status);
+  j["linear_message"] = r.linear_message;
+  j["refine_outcome"] = RefineOutcomeName(r.refine_outcome);
+  j["status_change"] = r.status_change;
+  j["sigma_px"] = r.sigma_px;
+  j["sigma_configured"] = r.sigma_configured;
+  j["predicted_error"] = r.predicted_error;
+  j["predicted_error_linear"] = r.predicted_error_linear;
+  j["max_predicted_error"] = r.max_predicted_error;
+  j["jacobian_singular_values"] = r.jacobian_singular_values;
   j["timings_ms"] = {{"total", r.timings.total_ms},
                      {"homographies", r.timings.homographies_ms},
                      {"visibility_check", r.timings.visibility_check_ms},
                      {"near_plane", r.timings.near_plane_ms},
-                     {"null_space", r.timings.null_space_ms}};
+                     {"null_space", r.timings.null_space_ms},
+                     {"conditioning", r.timings.conditioning_ms}};
   return j.dump(1) + "\n";
 }
 
@@ -115,6 +134,27 @@ RefPlaneResult ParseRefPlaneResult(const std::string& text, const std::string& w
     r.largest_singular_value = j.value("largest_singular_value", 0.0);
     r.visibility_rank = j.value("visibility_rank", -1);
     r.visibility_dofs = j.value("visibility_dofs", 0);
+    // Extensions (absent in files written before them): defaults = "the linear result, not refined".
+    r.linear_status = j.contains("linear_status") ? StatusFromName(j["linear_status"].get<std::string>(), what) : r.status;
+    r.linear_message = j.value("linear_message", r.message);
+    r.refine_outcome = j.contains("refine_outcome")
+                           ? RefineOutcomeFromName(j["refine_outcome"].get<std::string>(), what)
+                           : RefineOutcome::kNotRequested;
+    r.status_change = j.value("status_change", "");
+    r.sigma_px = j.value("sigma_px", 0.0);
+    r.sigma_configured = j.value("sigma_configured", false);
+    r.predicted_error = j.value("predicted_error", 0.0);
+    r.predicted_error_linear = j.value("predicted_error_linear", r.predicted_error);
+    r.max_predicted_error = j.value("max_predicted_error", 0.0);
+    if (j.contains("jacobian_singular_values"))
+      r.jacobian_singular_values = j["jacobian_singular_values"].get<std::vector<double>>();
+    if (j.contains("inputs")) {
+      r.num_views = j["inputs"].value("views", 0);
+      r.num_points = j["inputs"].value("points", 0);
+      r.num_observations = j["inputs"].value("observations", 0);
+      r.num_views_given = j["inputs"].value("views_given", r.num_views);
+      r.num_points_given = j["inputs"].value("points_given", r.num_points);
+    }
   } catch (const Json::exception& e) {
     throw InputError(what + ": " + e.what());
   }

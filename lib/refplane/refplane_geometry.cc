@@ -1,4 +1,4 @@
-#include "refplane/geometry.h"
+#include "refplane/refplane_geometry.h"
 
 #include <cmath>
 #include <limits>

@@ -1,4 +1,4 @@
-#include "refplane/scene.h"
+#include "refplane/refplane_scene.h"
 
 #include <cmath>
 #include <random>

@@ -15,18 +15,9 @@ namespace rigrecon::timesync {
 namespace {
 
 SyncScene BenchScene(double seconds) {
-  SyncSceneOptions o;
+  SyncSceneOptions o = SyncRig({0, 23'000, -41'000, 57'000}, {0.0, 0.3, 0.7, 0.45}, 3);
   o.duration_s = seconds;
   o.noise_sigma_px = 0.5;
-  o.seed = 3;
-  const int64_t offsets[4] = {0, 23'000, -41'000, 57'000};
-  const double phases[4] = {0.0, 0.3, 0.7, 0.45};
-  for (int k = 0; k < 4; ++k) {
-    SyncCameraSpec c;
-    c.clock_offset_us = offsets[k];
-    c.phase_frames = phases[k];
-    o.cameras.push_back(c);
-  }
   return MakeSyncScene(o);
 }
 

@@ -16,18 +16,6 @@
 namespace rigrecon::timesync {
 namespace {
 
-SyncSceneOptions FourCameras(std::vector<int64_t> offsets_us, std::vector<double> phases, uint32_t seed) {
-  SyncSceneOptions o;
-  o.seed = seed;
-  for (std::size_t k = 0; k < offsets_us.size(); ++k) {
-    SyncCameraSpec c;
-    c.clock_offset_us = offsets_us[k];
-    c.phase_frames = phases[k];
-    o.cameras.push_back(c);
-  }
-  return o;
-}
-
 TimeOffsetSummary Estimate(const SyncScene& scene, TimeOffsetOptions options = {}) {
   options.Check();
   TimeOffsetSummary s;
@@ -37,7 +25,7 @@ TimeOffsetSummary Estimate(const SyncScene& scene, TimeOffsetOptions options = {
 }
 
 TEST(TimeOffsets, NoiseFreeSamePhaseExact) {
-  const SyncScene scene = MakeSyncScene(FourCameras({5000, 28'400, -36'700, 17'900}, {0, 0, 0, 0}, 3));
+  const SyncScene scene = MakeSyncScene(SyncRig({5000, 28'400, -36'700, 17'900}, {0, 0, 0, 0}, 3));
   const TimeOffsetSummary s = Estimate(scene);
   ASSERT_TRUE(s.IsOk()) << s.message;
   for (std::size_t k = 0; k < 4; ++k) {
@@ -49,14 +37,14 @@ TEST(TimeOffsets, NoiseFreeSamePhaseExact) {
 }
 
 TEST(TimeOffsets, NoiseFreeDifferentPhasesExact) {
-  const SyncScene scene = MakeSyncScene(FourCameras({0, 41'234, -12'345, 55'555}, {0.0, 0.31, 0.77, 0.5}, 4));
+  const SyncScene scene = MakeSyncScene(SyncRig({0, 41'234, -12'345, 55'555}, {0.0, 0.31, 0.77, 0.5}, 4));
   const TimeOffsetSummary s = Estimate(scene);
   ASSERT_TRUE(s.IsOk()) << s.message;
   for (std::size_t k = 0; k < 4; ++k) EXPECT_NEAR(s.cameras[k].offset_us, scene.true_offset_us[k], 1.0) << k;
 }
 
 TEST(TimeOffsets, DifferentFrameRatesNoiseFree) {
-  SyncSceneOptions o = FourCameras({0, 31'000, -22'000, 47'000}, {0.0, 0.4, 0.2, 0.9}, 5);
+  SyncSceneOptions o = SyncRig({0, 31'000, -22'000, 47'000}, {0.0, 0.4, 0.2, 0.9}, 5);
   o.cameras[1].fps = 25.0;
   o.cameras[2].fps = 30.3;
   const SyncScene scene = MakeSyncScene(o);
@@ -68,7 +56,7 @@ TEST(TimeOffsets, DifferentFrameRatesNoiseFree) {
 TEST(TimeOffsets, DegenerateMotionsReported) {
   for (const SyncMotion motion : {SyncMotion::kStraightLine, SyncMotion::kSpinAndCircle}) {
     for (const double sigma : {0.0, 0.5}) {
-      SyncSceneOptions o = FourCameras({0, 31'000, -22'000, 47'000}, {0.0, 0.4, 0.2, 0.9}, 6);
+      SyncSceneOptions o = SyncRig({0, 31'000, -22'000, 47'000}, {0.0, 0.4, 0.2, 0.9}, 6);
       o.motion = motion;
       o.noise_sigma_px = sigma;
       const TimeOffsetSummary s = Estimate(MakeSyncScene(o));
@@ -79,7 +67,7 @@ TEST(TimeOffsets, DegenerateMotionsReported) {
 }
 
 TEST(TimeOffsets, OffsetBeyondTheBoundReported) {
-  const SyncScene scene = MakeSyncScene(FourCameras({0, 150'000, -22'000, 47'000}, {0.0, 0.4, 0.2, 0.9}, 7));
+  const SyncScene scene = MakeSyncScene(SyncRig({0, 150'000, -22'000, 47'000}, {0.0, 0.4, 0.2, 0.9}, 7));
   TimeOffsetOptions options;
   options.max_offset_us = 100'000;
   const TimeOffsetSummary s = Estimate(scene, options);
@@ -100,7 +88,7 @@ TEST(TimeOffsets, BadInputIsAStatusNotACrash) {
   TimeOffsetSummary s;
   EXPECT_FALSE(EstimateTimeOffsets({}, {}, &s));
   EXPECT_EQ(s.status, TimeOffsetStatus::kInvalidInput);
-  SyncScene scene = MakeSyncScene(FourCameras({0, 10'000}, {0, 0.5}, 8));
+  SyncScene scene = MakeSyncScene(SyncRig({0, 10'000}, {0, 0.5}, 8));
   TimeOffsetProblem p = scene.problem;
   p.cameras[1].points[0].samples[5].u = std::nan("");
   EXPECT_FALSE(EstimateTimeOffsets(p, {}, &s));

@@ -23,19 +23,7 @@ std::string TempPath(const std::string& name) {
       .string();
 }
 
-SyncSceneOptions Rig(uint32_t seed) {
-  SyncSceneOptions o;
-  o.seed = seed;
-  const int64_t offsets[4] = {12'000, -23'456, 38'765, 51'234};
-  const double phases[4] = {0.0, 0.37, 0.81, 0.5};
-  for (int k = 0; k < 4; ++k) {
-    SyncCameraSpec c;
-    c.clock_offset_us = offsets[k];
-    c.phase_frames = phases[k];
-    o.cameras.push_back(c);
-  }
-  return o;
-}
+SyncSceneOptions Rig(uint32_t seed) { return SyncRig({12'000, -23'456, 38'765, 51'234}, {0.0, 0.37, 0.81, 0.5}, seed); }
 
 TEST(TimesyncCli, EstimatesOffsetsThenSolvesSynchronisedExactly) {
   SyncSceneOptions o = Rig(11);

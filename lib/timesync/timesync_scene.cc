@@ -31,6 +31,20 @@ void SyncMotionAt(SyncMotion motion, double T, uint32_t seed, double* angle, Eig
   }
 }
 
+SyncSceneOptions SyncRig(const std::vector<int64_t>& clock_offsets_us, const std::vector<double>& phase_frames,
+                         uint32_t seed) {
+  RIGRECON_CHECK_EQ(clock_offsets_us.size(), phase_frames.size());
+  SyncSceneOptions o;
+  o.seed = seed;
+  for (std::size_t k = 0; k < clock_offsets_us.size(); ++k) {
+    SyncCameraSpec c;
+    c.clock_offset_us = clock_offsets_us[k];
+    c.phase_frames = phase_frames[k];
+    o.cameras.push_back(c);
+  }
+  return o;
+}
+
 SyncScene MakeSyncScene(const SyncSceneOptions& o) {
   RIGRECON_CHECK(!o.cameras.empty());
   const int K = static_cast<int>(o.cameras.size());

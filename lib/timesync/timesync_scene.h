@@ -49,6 +49,10 @@ struct SyncScene {
 
 SyncScene MakeSyncScene(const SyncSceneOptions& options);
 
+// Options for one camera per offset (8 points, 30 fps, no drops) with the given clock offsets and phases.
+SyncSceneOptions SyncRig(const std::vector<int64_t>& clock_offsets_us, const std::vector<double>& phase_frames,
+                         uint32_t seed);
+
 // The motion at rig time T (s from the start): angle and planar translation.
 void SyncMotionAt(SyncMotion motion, double T, uint32_t seed, double* angle, Eigen::Vector2d* t);
 

@@ -49,3 +49,4 @@ foreach(group lib services tools tests bench)
     endif()
   endforeach()
 endforeach()
+include(RigreconInstall)   # install() rules and the Debian package (cpack -G DEB), after every target

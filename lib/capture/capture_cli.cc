@@ -10,6 +10,7 @@
 
 #include "capture/signal_pipe.h"
 #include "common/check.h"
+#include "common/cli_main.h"
 #include "common/logging.h"
 #include "config/rig_config.h"
 
@@ -34,6 +35,7 @@ struct Flags {
 };
 
 void AddFlags(CLI::App& app, Flags& f) {
+  SetCliExample(app, "rigrecon-capture --config demo-out/rig/rig.yaml --camera cam0 --rate max --once --json-out -");
   app.add_option("--camera", f.camera, "camera id (channel TAGS_<camera>; with --config: the camera to run)");
   app.add_option("--backend", f.backend, "images | video | v4l2 (default images)");
   app.add_option("--source", f.source, "folder or glob of PNG/JPEG (images), video file (video), device (v4l2)");
@@ -178,8 +180,7 @@ int RunCaptureMain(int argc, char** argv) {
       CLI::App app{kDescription, "rigrecon-capture"};
       Flags f;
       AddFlags(app, f);
-      const int code = app.exit(e);
-      return code == 0 ? 0 : 2;
+      return CliParseErrorExit(app, e, "rigrecon-capture");
     }
     SetLogLevel(cl.log_level);
     const int signal_fd = SignalPipe::Install({SIGINT, SIGTERM, SIGHUP});

@@ -53,6 +53,24 @@ Observations ParseObservations(const std::string& json_text, const std::string& 
     }
     obs.frames.push_back(std::move(frame));
   }
+  if (j.contains("tags") && !j["tags"].is_null()) {
+    const Json& t = j["tags"];
+    if (!t.is_object()) throw InputError(what + ": \"tags\" must be an object");
+    TagRoles roles;
+    for (const auto& [key, ids] : {std::pair{"object_ids", &roles.object_ids}, std::pair{"world_ids", &roles.world_ids}}) {
+      if (!t.contains(key)) continue;
+      if (!t[key].is_array()) throw InputError(what + ": tags." + key + " must be an array of tag ids");
+      for (const auto& id : t[key]) {
+        if (!id.is_number_integer() || id.get<int64_t>() < 0) throw InputError(what + ": tags." + key + " holds a bad tag id");
+        ids->push_back(id.get<int>());
+      }
+    }
+    if (t.contains("reference_id") && !t["reference_id"].is_null()) {
+      if (!t["reference_id"].is_number_integer()) throw InputError(what + ": tags.reference_id must be a tag id");
+      roles.reference_id = t["reference_id"].get<int>();
+    }
+    obs.tags = roles;
+  }
   return obs;
 }
 
@@ -65,7 +83,7 @@ std::string ObservationsToJson(const Observations& obs) {
   for (const auto& c : obs.cameras) {
     Json cj;
     cj["id"] = c.id;
-    cj["image_size"] = {c.width, c.height};
+    if (c.width > 0 && c.height > 0) cj["image_size"] = {c.width, c.height};
     if (c.K) cj["K"] = VectorToJson(*c.K);
     j["cameras"].push_back(cj);
   }
@@ -77,6 +95,10 @@ std::string ObservationsToJson(const Observations& obs) {
     fj["points"] = Json::object();
     for (const auto& [id, uv] : f.points) fj["points"][id] = {uv.x(), uv.y()};
     j["frames"].push_back(fj);
+  }
+  if (obs.tags) {
+    j["tags"] = {{"object_ids", obs.tags->object_ids}, {"world_ids", obs.tags->world_ids}};
+    if (obs.tags->reference_id) j["tags"]["reference_id"] = *obs.tags->reference_id;
   }
   return j.dump(1) + "\n";
 }

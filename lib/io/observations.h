@@ -26,9 +26,17 @@ struct ObservationFrame {
   std::map<std::string, Eigen::Vector2d> points;
 };
 
+// Which tag ids are on the moving object and which are static (docs/formats.md, "tags"): optional in the file.
+struct TagRoles {
+  std::vector<int> object_ids;      // tags on the moving object (the planar solver's points)
+  std::vector<int> world_ids;       // static tags (the reference tag not included)
+  std::optional<int> reference_id;  // the reference-plane tag
+};
+
 struct Observations {
   std::vector<CameraInfo> cameras;
   std::vector<ObservationFrame> frames;
+  std::optional<TagRoles> tags;
 
   const CameraInfo* FindCamera(const std::string& id) const;
 };

@@ -11,7 +11,7 @@ rigrecon_add_test(planar_refine_test SOURCES planar_refine_test.cc DEPS rigrecon
 # Result JSON and the batch-tool subcommands.
 rigrecon_add_library(planar_cli
   SOURCES planar_cli.cc
-  DEPS rigrecon::planar rigrecon::io CLI11::CLI11)
+  DEPS rigrecon::planar rigrecon::io rigrecon::interop CLI11::CLI11)
 rigrecon_add_test(planar_cli_test SOURCES planar_cli_test.cc DEPS rigrecon::planar_cli)
 if(RIGRECON_BUILD_TOOLS)
   # End to end through the binaries: generator -> rigrecon-solve planar -> rigrecon-eval planar.

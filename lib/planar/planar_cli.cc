@@ -4,6 +4,8 @@
 #include <memory>
 
 #include "common/check.h"
+#include "common/cli_main.h"
+#include "interop/tag_roles.h"
 #include "io/json_util.h"
 #include "planar/planar_eval.h"
 #include "planar/planar_result_io.h"
@@ -11,7 +13,10 @@
 namespace rigrecon::planar {
 
 int RunSolveCommand(const std::string& in, const std::string& out, bool refine, double noise_sigma, bool use_up) {
-  const io::Observations obs = io::ReadObservations(in);
+  return RunSolveCommand(io::ReadObservations(in), out, refine, noise_sigma, use_up);
+}
+
+int RunSolveCommand(const io::Observations& obs, const std::string& out, bool refine, double noise_sigma, bool use_up) {
   std::vector<std::string> dropped, detail;
   const PlanarMotionProblem problem = BuildPlanarProblem(obs, &dropped, &detail);
   for (const auto& d : detail) std::fprintf(stderr, "rigrecon-solve planar: dropped %s (missing from a frame)\n", d.c_str());
@@ -74,19 +79,24 @@ int RunEvalCommand(const std::string& result_path, const std::string& truth_path
 
 void RegisterSolveCommand(CLI::App& app) {
   struct Args {
-    std::string in, out;
+    interop::SolveInput input;
+    std::string out;
     bool refine = false, no_up = false;
     double noise_sigma = 0.0;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("planar", "planar-motion solver (Angst & Pollefeys, rank 5; docs/math.md §A)");
-  cmd->add_option("--in", args->in, "observations JSON (rigrecon.observations/1)")->required();
+  SetCliExample(*cmd, "rigrecon-solve planar --in demo-out/rig/observations.json --out R.json --refine");
+  interop::AddSolveInputOptions(cmd, &args->input);  // --in (any input format), --config, --object-ids
   cmd->add_option("--out", args->out, "result JSON (rigrecon.planar_result/1)")->required();
   cmd->add_flag("--refine", args->refine, "nonlinear refinement after the closed form");
   cmd->add_option("--noise-sigma", args->noise_sigma, "pixel noise (px) to judge degeneracy; 0 = estimate");
   cmd->add_flag("--no-up", args->no_up, "do not resolve the per-camera axis sign by 'axis points up in the image'");
   cmd->callback([args]() {
-    SetExitCodeOfLastCommand(RunSolveCommand(args->in, args->out, args->refine, args->noise_sigma, !args->no_up));
+    std::string note;
+    const io::Observations obs = interop::LoadSolveInput(args->input, /*object_only=*/true, &note);
+    std::fprintf(stderr, "rigrecon-solve planar: %s\n", note.c_str());
+    SetExitCodeOfLastCommand(RunSolveCommand(obs, args->out, args->refine, args->noise_sigma, !args->no_up));
   });
 }
 
@@ -96,6 +106,7 @@ void RegisterEvalCommand(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("planar", "score a planar result against ground truth (docs/math.md §A.9)");
+  SetCliExample(*cmd, "rigrecon-eval planar --result R.json --truth demo-out/groundtruth.json");
   cmd->add_option("--result", args->result, "result JSON (rigrecon.planar_result/1)")->required();
   cmd->add_option("--truth", args->truth, "ground truth JSON (rigrecon.groundtruth/1)")->required();
   cmd->add_option("--json", args->json, "write the errors as JSON here");

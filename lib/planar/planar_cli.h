@@ -1,11 +1,14 @@
 // Subcommands of the batch tools (tools/solve, tools/eval pick them up automatically):
-//   rigrecon-solve planar --in OBS.json --out RESULT.json [--refine] [--noise-sigma PX] [--no-up]
+//   rigrecon-solve planar --in OBS.json|CAPTURE.jsonl|LOG.lcm --out RESULT.json [--config RIG.yaml] [--object-ids IDS]
+//                         [--refine] [--noise-sigma PX] [--no-up]
 //   rigrecon-eval  planar --result RESULT.json --truth TRUTH.json [--json OUT.json]
 // Bad input throws rigrecon::InputError (exit 2); a solve whose status is not OK writes the result with its status
 // and sets exit code 1.
 #pragma once
 
 #include <CLI/CLI.hpp>
+
+#include "io/observations.h"
 
 namespace rigrecon::planar {
 
@@ -14,6 +17,7 @@ void RegisterEvalCommand(CLI::App& app);
 
 // The commands as functions (tests call them). Return the exit code.
 int RunSolveCommand(const std::string& in, const std::string& out, bool refine, double noise_sigma, bool use_up);
+int RunSolveCommand(const io::Observations& obs, const std::string& out, bool refine, double noise_sigma, bool use_up);
 int RunEvalCommand(const std::string& result, const std::string& truth, const std::string& json_out);
 
 }  // namespace rigrecon::planar

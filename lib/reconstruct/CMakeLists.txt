@@ -1,5 +1,5 @@
 rigrecon_add_library(reconstruct
-  SOURCES continuity.cc keyframes.cc reconstructor.cc service.cc solve_worker.cc
+  SOURCES continuity.cc input_timeline.cc keyframes.cc reconstructor.cc service.cc solve_worker.cc
   DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes rigrecon::linalg
        Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 
@@ -27,3 +27,4 @@ if(RIGRECON_BUILD_TESTS)
   target_link_libraries(reconstruct_make_scene PRIVATE rigrecon::build_options rigrecon::reconstruct_testing CLI11::CLI11)
   set_target_properties(reconstruct_make_scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/tests")
 endif()
+rigrecon_add_test(reconstruct_input_timeline_test SOURCES input_timeline_test.cc DEPS rigrecon::reconstruct_testing)

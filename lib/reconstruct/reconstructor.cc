@@ -102,6 +102,8 @@ Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions 
   limits.cameras = rig.CameraIds();
   limits.backwards_tolerance_us = options_.backwards_tolerance_us;
   validator_ = std::make_unique<bus::TagFrameValidator>(limits, names_, clock_);
+  timeline_ = InputTimeline({std::max<int64_t>(rig.reconstruct.window * rig.reconstruct.period_us,
+                                               options_.backwards_tolerance_us + 1)});
   if (!refplane_ || !rig.tags.reference_id) last_refplane_status_ = "NOT_CONFIGURED";
   if (options_.async_solve) {
     completion_fd_ = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
@@ -116,7 +118,7 @@ void Reconstructor::Attach(bus::MessageRouter* router) {
   router_ = router;
   router->Add<tag_frame_t>(
       names_.TagsPattern(), [this](const tag_frame_t& f, const bus::ReceiveInfo& i) { OnTagFrame(f, i); },
-      validator_->AsValidator());
+      TimelineValidator());
 }
 
 void Reconstructor::Attach(bus::Bus* bus) {
@@ -124,7 +126,35 @@ void Reconstructor::Attach(bus::Bus* bus) {
   // Queue of 1000 datagrams (~8 s of 4 cameras at 30 fps, ~2 MB): a slow window does not lose frames.
   bus->Subscribe<tag_frame_t>(
       names_.TagsPattern(), [this](const tag_frame_t& f, const bus::ReceiveInfo& i) { OnTagFrame(f, i); },
-      validator_->AsValidator(), 1000);
+      TimelineValidator(), 1000);
+}
+
+bus::Validator<tag_frame_t> Reconstructor::TimelineValidator() {
+  return [this](const tag_frame_t& f, const bus::ReceiveInfo& i) {
+    const bus::RejectReason r = validator_->Check(f, i);
+    if (r != bus::RejectReason::kNone && r != bus::RejectReason::kTimeBackwards) return r;  // malformed: ignored
+    if (!timeline_.Observe(f.utime, Now())) return r;
+    StartOver();
+    return validator_->Check(f, i);
+  };
+}
+
+// A new timeline (input_timeline.h): everything learnt from the old one goes; counters and seqs continue.
+void Reconstructor::StartOver() {
+  if (async_) WaitForSolves();
+  GetLogger("reconstruct")->info("input time went back by {:.1f} s (a replay started over): starting a new reconstruction",
+                                 static_cast<double>(timeline_.last_jump_us()) * 1e-6);
+  for (const auto& id : camera_ids_) validator_->ResetCamera(id);
+  sync_ = sync::FrameSynchronizer(MakeSyncOptions(rig_cfg_, options_));
+  history_.clear();
+  since_solve_ = 0;
+  rig_ = RigModel{};
+  rig_rms_px_ = traj_sq_sum_ = 0;
+  trajectory_.clear();
+  trajectory_until_ = traj_obs_ = last_refplane_utime_ = 0;
+  last_window_.reset();
+  last_ok_window_.reset();
+  std::fill(last_frame_utime_.begin(), last_frame_utime_.end(), 0);
 }
 
 void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&) {
@@ -428,7 +458,9 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
   stats_.solve_ms.push_back(solve_ms);
   stats_.solve_cpu_ms.push_back(job->prepare_cpu_ms + job->execute_cpu_ms + ThreadCpuMs() - cpu0);
   solve_ms_.Add(solve_ms);
-  const double latency_ms = static_cast<double>(Now() - job->newest_exposure_utime) / 1000.0;
+  // Against the frames' clock: a replayed log's exposure times are not today's (input_timeline.h).
+  const double latency_ms =
+      static_cast<double>(Now() - timeline_.clock_offset_us() - job->newest_exposure_utime) / 1000.0;
   if (!job->after_finish) {  // the window Finish() solves after the input ended is no live result
     latency_ms_.Add(latency_ms);
     stats_.latency_ms.Add(latency_ms);

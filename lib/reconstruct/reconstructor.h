@@ -35,6 +35,7 @@
 #include "common/percentiles.h"
 #include "config/rig_config.h"
 #include "reconstruct/continuity.h"
+#include "reconstruct/input_timeline.h"
 #include "reconstruct/keyframes.h"
 #include "reconstruct/solve_worker.h"
 #include "reconstruct/solvers.h"
@@ -153,6 +154,9 @@ class Reconstructor {
   void UpdateTrajectory();
   planar_motion_t ToMessage(const PlanarEstimate& e, int64_t utime, double spread, double latency_ms, double solve_ms);
   int64_t Now() const { return clock_ ? clock_() : 0; }
+  // The TAGS_ validator behind InputTimeline (input_timeline.h): a replay starting over -> StartOver().
+  bus::Validator<tag_frame_t> TimelineValidator();
+  void StartOver();
 
   config::RigConfig rig_cfg_;
   ReconstructorOptions options_;
@@ -162,6 +166,7 @@ class Reconstructor {
   std::function<int64_t()> clock_;
   bus::ChannelNames names_;
   std::unique_ptr<bus::TagFrameValidator> validator_;
+  InputTimeline timeline_{InputTimelineOptions{1}};
   bus::MessageRouter* router_ = nullptr;
   sync::FrameSynchronizer sync_;
   std::vector<std::string> camera_ids_;

@@ -7,7 +7,7 @@ rigrecon_add_library(refplane
 # rigrecon::refplane_cli: the rigrecon-solve / rigrecon-eval subcommands (picked up by tools/solve, tools/eval).
 rigrecon_add_library(refplane_cli
   SOURCES refplane_cli.cc
-  DEPS rigrecon::refplane CLI11::CLI11)
+  DEPS rigrecon::refplane rigrecon::interop CLI11::CLI11)
 rigrecon_add_test(refplane_test SOURCES refplane_test.cc DEPS rigrecon::refplane)
 rigrecon_add_test(refplane_diagnostics_test SOURCES refplane_diagnostics_test.cc DEPS rigrecon::refplane)
 rigrecon_add_test(refplane_calibration_test SOURCES refplane_calibration_test.cc DEPS rigrecon::refplane)

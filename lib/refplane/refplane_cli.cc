@@ -6,7 +6,9 @@
 #include <Eigen/Dense>
 
 #include "common/check.h"
+#include "common/cli_main.h"
 #include "io/groundtruth.h"
+#include "interop/detections.h"
 #include "io/json_util.h"
 #include "io/observations.h"
 #include "refplane/alignment.h"
@@ -23,7 +25,7 @@ namespace rigrecon::refplane {
 // corner 0-from-3, z into the tag), centred on the square, its side = --reference-size. The linear method
 // then runs with p' = R^T K^-1 x (B.7) and the reference corners are ordinary points.
 int RunSolveCommand(const SolveCommandArgs& a) {
-  const io::Observations obs = io::ReadObservations(a.in);
+  const io::Observations obs = interop::LoadObservationsAnyFormat(a.in);  // observations, capture lines or a log
   const std::array<std::string, 4> reference = ParseReferenceIds(a.reference);
   std::vector<View> views = ViewsFromObservations(obs, a.metric);
   RefPlaneOptions o;
@@ -136,7 +138,10 @@ int RunEvalCommand(const EvalCommandArgs& a) {
 void RegisterSolveCommand(CLI::App& app) {
   auto args = std::make_shared<SolveCommandArgs>();
   CLI::App* sub = app.add_subcommand("refplane", "Rother-Carlsson reference-plane reconstruction of points and camera centres");
-  sub->add_option("--in", args->in, "observations JSON (rigrecon.observations/1); each frame is a view")->required();
+  SetCliExample(*sub, "rigrecon-solve refplane --in demo-out/rig/observations.json --reference 0 --out R.json");
+  sub->add_option("--in", args->in,
+                  "observations JSON (rigrecon.observations/1), capture JSON lines or an lcm-log; each frame is a view")
+      ->required();
   sub->add_option("--reference", args->reference, "four reference point ids ID,ID,ID,ID, or a tag id (its 4 corners)")
       ->required();
   sub->add_option("--out", args->out, "result JSON (rigrecon.refplane_result/1)")->required();
@@ -152,6 +157,7 @@ void RegisterSolveCommand(CLI::App& app) {
 void RegisterEvalCommand(CLI::App& app) {
   auto args = std::make_shared<EvalCommandArgs>();
   CLI::App* sub = app.add_subcommand("refplane", "score a reference-plane result against ground truth (MATH B.9)");
+  SetCliExample(*sub, "rigrecon-eval refplane --result R.json --truth demo-out/groundtruth.json");
   sub->add_option("--result", args->result, "result JSON (rigrecon.refplane_result/1)")->required();
   sub->add_option("--truth", args->truth, "ground truth JSON (rigrecon.groundtruth/1): world_points, cameras")->required();
   sub->add_option("--json", args->json_out, "write the scores as JSON");

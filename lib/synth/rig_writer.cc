@@ -143,6 +143,13 @@ io::Observations MakeObservations(const Scene& scene, const std::vector<std::vec
       obs.frames.push_back(std::move(fr));
     }
   }
+  io::TagRoles roles;  // the same split as the rig YAML's tags: section
+  for (const auto& t : scene.object_tags) roles.object_ids.push_back(t.id);
+  for (const auto& t : scene.world_tags) {
+    if (!(o.reference_tag && t.id == o.reference_tag_id)) roles.world_ids.push_back(t.id);
+  }
+  if (o.reference_tag) roles.reference_id = o.reference_tag_id;
+  obs.tags = roles;
   return obs;
 }
 

@@ -6,7 +6,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bus/channels.h"
 #include "common/check.h"
+#include "common/cli_main.h"
 #include "common/logging.h"
 #include "config/rig_config.h"
 #include "reconstruct/service.h"
@@ -29,15 +31,23 @@ int main(int argc, char** argv) {
   app.add_flag("--require-ok", require_ok, "exit 1 if the final rig estimate is not OK");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
   app.add_flag("--print-lcm", print_lcm,
-               "print the rig's LCM URL (url=...) and the regex of all its channels (channels=...) and exit "
+               "print the rig's LCM URL (url=...), the regex of all its channels (channels=...) and of its tag channels "
+               "(tags_channels=...) and exit "
                "(used by tools/rigrecon-record and tools/rigrecon-replay)");
-  CLI11_PARSE(app, argc, argv);
+  rigrecon::SetCliExample(app, "rigrecon-reconstruct --config demo-out/rig/rig.yaml --replay demo-out/demo.lcm --out-json R.json");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return rigrecon::CliParseErrorExit(app, e, "rigrecon-reconstruct");
+  }
   try {
     rigrecon::SetLogLevel(log_level);
     const rigrecon::config::RigConfig rig = rigrecon::config::LoadRigConfig(config_path);
     if (print_lcm) {
       std::cout << "url=" << (lcm_url.empty() ? rig.lcm.url : lcm_url) << "\n"
-                << "channels=" << rigrecon::reconstruct::RigChannelsPattern(rig) << "\n";
+                << "channels=" << rigrecon::reconstruct::RigChannelsPattern(rig) << "\n"
+                << "tags_channels=" << rigrecon::bus::RegexEscape(rig.lcm.channel_prefix) << "TAGS_.*"
+                << rigrecon::bus::RegexEscape(rig.lcm.channel_suffix) << "\n";
       return 0;
     }
     rigrecon::reconstruct::SolverSet solvers = rigrecon::reconstruct::MakeSolvers(rig);
@@ -59,7 +69,7 @@ int main(int argc, char** argv) {
     lo.out_log = out_log;
     return rigrecon::reconstruct::RunLive(rig, lo, solvers.planar.get(), solvers.refplane.get());
   } catch (const rigrecon::InputError& e) {
-    std::cerr << "rigrecon-reconstruct: " << e.what() << "\n";
+    std::cerr << "rigrecon-reconstruct: error: " << e.what() << "\n";
     return 2;
   }
 }

@@ -7,6 +7,7 @@
 set -euo pipefail
 src=$1 build=$2
 out="$build/e2e-demo-small"
+export RIGRECON_BIN="$build/bin"   # the programs of the tree this test was built in (any build directory)
 rm -rf "$out"
 status=0
 "$src/tools/demo" --preset small --duration 9 --no-build --out "$out" || status=$?

@@ -15,3 +15,10 @@ if(RIGRECON_BUILD_TESTS)
       LABELS integration)
   endif()
 endif()
+# Export / import through the binaries (pycolmap from build/venv when installed there).
+if(RIGRECON_BUILD_TESTS AND RIGRECON_BUILD_TOOLS AND TARGET rigrecon-export AND TARGET rigrecon-import)
+  rigrecon_add_script_test(export_import_test
+    COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/export_import_test.sh" "${PROJECT_BINARY_DIR}/bin"
+            $<TARGET_FILE:reconstruct_make_scene> "${RIGRECON_PYTHON_VENV}/bin/python3"
+    LABELS integration TIMEOUT 300)
+endif()

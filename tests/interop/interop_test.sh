@@ -3,7 +3,7 @@
 # rigrecon_lcmtypes.jar (through Debian's lcm.jar) and by the generated Python modules (when built).
 # usage: interop_test.sh WRITER JAR LCM_JAR JAVAC JAVA PYDIR PYTHON
 set -euo pipefail
-writer=$1 jar=$2 lcm_jar=$3 javac=$4 java=$5 pydir=$6 python=$7
+writer=$1 jar=$2 lcm_jar=$3 javac=$4 java=$5 pydir=${6:-} python=${7:-}   # CMake drops empty arguments
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT

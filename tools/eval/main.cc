@@ -15,6 +15,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"rigrecon-eval: score a result against ground truth after the gauge alignment of docs/math.md §A.9 / B.9"};
   app.require_subcommand(1);
+  rigrecon::SetCliExample(app, "rigrecon-eval planar --result R.json --truth demo-out/rig/groundtruth.json");
 #if RIGRECON_HAVE_PLANAR_CLI
   rigrecon::planar::RegisterEvalCommand(app);
 #endif

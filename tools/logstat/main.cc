@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/check.h"
+#include "common/cli_main.h"
 #include "io/json_util.h"
 #include "monitor/log_summary.h"
 
@@ -17,7 +18,12 @@ int main(int argc, char** argv) {
   app.add_option("--json", json_out, "write the summary here instead of stdout");
   app.add_option("--channel-prefix", names.prefix, "channel prefix of the rig");
   app.add_option("--channel-suffix", names.suffix, "channel suffix of the rig");
-  CLI11_PARSE(app, argc, argv);
+  rigrecon::SetCliExample(app, "rigrecon-logstat demo-out/demo.lcm --json log_summary.json");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return rigrecon::CliParseErrorExit(app, e, "rigrecon-logstat");
+  }
   try {
     const std::string text = rigrecon::monitor::LogSummaryToJson(rigrecon::monitor::SummarizeLog(log, names));
     if (json_out.empty()) std::fputs(text.c_str(), stdout);

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/check.h"
+#include "common/cli_main.h"
 #include "io/groundtruth.h"
 #include "io/observations.h"
 #include "planar/planar_scene.h"
@@ -23,7 +24,12 @@ int main(int argc, char** argv) {
   app.add_option("--motion", motion, "spread|smooth|translation|turntable|circle|line|few_angles");
   app.add_option("--camera", camera, "affine|perspective");
   app.add_option("--distance", o.camera_distance, "camera distance (perspective)");
-  CLI11_PARSE(app, argc, argv);
+  rigrecon::SetCliExample(app, "rigrecon-planar-scene --observations obs.json --truth truth.json --cameras 3 --noise 0.5");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return rigrecon::CliParseErrorExit(app, e, "rigrecon-planar-scene");
+  }
   using rigrecon::planar::SceneMotion;
   const std::pair<const char*, SceneMotion> motions[] = {
       {"spread", SceneMotion::kSpread},           {"smooth", SceneMotion::kSmooth},
@@ -35,7 +41,7 @@ int main(int argc, char** argv) {
     if (motion == name) o.motion = m, found = true;
   if (!found || (camera != "affine" && camera != "perspective") || o.num_cameras < 1 || o.num_frames < 1 ||
       o.num_points_per_camera < 0) {
-    std::fprintf(stderr, "rigrecon-planar-scene: bad --motion, --camera, --cameras, --frames or --points\n");
+    std::fprintf(stderr, "rigrecon-planar-scene: error: bad --motion, --camera, --cameras, --frames or --points\n");
     return 2;
   }
   o.camera = camera == "affine" ? rigrecon::planar::SceneCamera::kAffine : rigrecon::planar::SceneCamera::kPerspective;

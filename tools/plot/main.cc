@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/check.h"
+#include "common/cli_main.h"
 #include "io/groundtruth.h"
 #include "io/json_util.h"
 #include "viz/topview.h"
@@ -20,7 +21,12 @@ int main(int argc, char** argv) {
   app.add_option("--size", size, "image side in pixels")->check(CLI::Range(200, 8000));
   app.add_option("--title", title, "title line");
   app.add_option("--stats-json", stats_json, "write the fit statistics (trajectory RMS, camera direction errors) as JSON");
-  CLI11_PARSE(app, argc, argv);
+  rigrecon::SetCliExample(app, "rigrecon-plot --result demo-out/planar_result.json --truth demo-out/groundtruth.json --out top.png");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return rigrecon::CliParseErrorExit(app, e, "rigrecon-plot");
+  }
   try {
     if (out.empty() && ply.empty()) throw rigrecon::InputError("nothing to do: give --out and/or --ply");
     const rigrecon::viz::PlanarTrack est = rigrecon::viz::ReadPlanarTrack(result);

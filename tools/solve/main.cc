@@ -15,6 +15,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"rigrecon-solve: batch reconstruction from observations JSON (docs/formats.md)"};
   app.require_subcommand(1);
+  rigrecon::SetCliExample(app, "rigrecon-solve planar --in demo-out/rig/observations.json --out R.json --refine");
 #if RIGRECON_HAVE_PLANAR_CLI
   rigrecon::planar::RegisterSolveCommand(app);
 #endif

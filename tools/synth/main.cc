@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/check.h"
+#include "common/cli_main.h"
 #include "common/logging.h"
 #include "synth/rig_writer.h"
 #include "synth/scene.h"
@@ -81,10 +82,11 @@ int main(int argc, char** argv) {
     app.add_flag("--no-images", no_images, "write only the JSON and YAML files");
     app.add_flag("--quiet", quiet, "no progress lines");
     app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")->capture_default_str();
+    rigrecon::SetCliExample(app, "rigrecon-synth --out rig --preset small --seed 3");
     try {
       app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-      return app.exit(e);
+      return rigrecon::CliParseErrorExit(app, e, "rigrecon-synth");
     }
     rigrecon::SetLogLevel(log_level);
     o.motion = rigrecon::synth::ParseMotionType(motion);

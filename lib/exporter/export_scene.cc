@@ -1,0 +1,249 @@
+#include "exporter/export_scene.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Geometry>
+#include <Eigen/QR>
+#include <nlohmann/json.hpp>
+
+#include "common/check.h"
+#include "io/json_util.h"
+#include "io/observations.h"
+
+namespace rigrecon::exporter {
+namespace {
+
+using Json = nlohmann::json;
+
+Eigen::MatrixXd Matrix(const Json& j, int rows, int cols, const std::string& what) {
+  if (!j.is_array() || static_cast<int>(j.size()) != rows) throw InputError(what + ": expected " + std::to_string(rows) + " rows");
+  Eigen::MatrixXd m(rows, cols);
+  for (int r = 0; r < rows; ++r) m.row(r) = io::JsonToVector(j[static_cast<std::size_t>(r)], cols, what).transpose();
+  if (!m.allFinite()) throw InputError(what + ": not finite");
+  return m;
+}
+
+Eigen::Vector3d Vec3(const Json& j, const std::string& what) { return io::JsonToVector(j, 3, what); }
+
+// R(axis, angle) of docs/math.md §A.0 (right-handed rotation about the unit axis).
+Eigen::Matrix3d AxisRotation(const Eigen::Vector3d& axis, double angle) {
+  return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+}
+
+void ImageSizesFromObservations(const std::string& path, ExportScene* s) {
+  if (path.empty()) return;
+  const io::Observations obs = io::ReadObservations(path);
+  for (auto& c : s->cameras) {
+    const io::CameraInfo* info = obs.FindCamera(c.id);
+    if (info && info->width > 0 && c.model.image_size[0] == 0) c.model.image_size = {info->width, info->height};
+  }
+}
+
+void LoadPlanar(const Json& j, const std::string& what, ExportScene* s) {
+  const std::string model = j.value("model", std::string("affine"));
+  if (model != "affine" && model != "perspective") throw InputError(what + ": model must be affine or perspective");
+  s->model = model;
+  const Eigen::Vector3d axis = j.contains("axis") ? Vec3(j["axis"], what + ": axis") : Eigen::Vector3d::UnitZ();
+  Eigen::Matrix<double, 3, 2> V;
+  V << 1, 0, 0, 1, 0, 0;
+  if (j.contains("plane_basis")) V = Matrix(j["plane_basis"], 3, 2, what + ": plane_basis");
+  // The first frame's pose places the object points in the rig frame (X_rig = R(axis, a0) s + V t0).
+  Eigen::Matrix3d R0 = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t0 = Eigen::Vector3d::Zero();
+  if (j.contains("frames") && j["frames"].is_array() && !j["frames"].empty()) {
+    const Json& f = j["frames"][0];
+    R0 = AxisRotation(axis, f.value("angle", 0.0));
+    if (f.contains("t")) t0 = V * io::JsonToVector(f["t"], 2, what + ": frames[0].t");
+  }
+  if (!j.contains("cameras") || !j["cameras"].is_array() || j["cameras"].empty()) throw InputError(what + ": no cameras");
+  for (const Json& cj : j["cameras"]) {
+    ExportCamera c;
+    if (!cj.contains("id") || !cj["id"].is_string()) throw InputError(what + ": camera without an id");
+    c.id = cj["id"].get<std::string>();
+    const std::string cw = what + ": camera " + c.id;
+    if (cj.contains("image_size")) {
+      const Eigen::VectorXd sz = io::JsonToVector(cj["image_size"], 2, cw + " image_size");
+      c.model.image_size = {static_cast<int>(sz[0]), static_cast<int>(sz[1])};
+    }
+    if (model == "affine") {
+      c.affine = true;
+      if (!cj.contains("P")) throw InputError(cw + ": no P");
+      c.P_affine = Matrix(cj["P"], 2, 4, cw + " P");
+      c.rho = cj.value("rho", c.P_affine.row(0).leftCols<3>().norm());
+    } else {
+      if (!cj.contains("K") || !cj.contains("T_camera_rig")) throw InputError(cw + ": a perspective camera needs K and T_camera_rig");
+      const Eigen::VectorXd K = io::JsonToVector(cj["K"], 4, cw + " K");
+      c.model.K = {K[0], K[1], K[2], K[3]};
+      if (cj.contains("distortion") && !cj["distortion"].is_null()) {
+        const Json& d = cj["distortion"];
+        const std::string name = d.value("model", std::string("none"));
+        if (!camera::ParseDistortionModel(name, &c.model.distortion.model)) {
+          throw InputError(cw + ": unknown distortion model '" + name + "'");
+        }
+        for (const auto& v : d.value("coeffs", Json::array())) c.model.distortion.coeffs.push_back(v.get<double>());
+      }
+      c.T_camera_rig = Matrix(cj["T_camera_rig"], 4, 4, cw + " T_camera_rig");
+      const std::string bad = c.model.Validate();
+      if (!bad.empty()) throw InputError(cw + ": " + bad);
+    }
+    const int index = static_cast<int>(s->cameras.size());
+    if (cj.contains("points") && cj["points"].is_object()) {
+      for (const auto& [id, xyz] : cj["points"].items()) {
+        ExportPoint p;
+        p.id = id;
+        p.X_object = Vec3(xyz, cw + " point " + id);
+        p.X_rig = R0 * p.X_object + t0;
+        p.camera = index;
+        s->points.push_back(p);
+      }
+    }
+    s->cameras.push_back(std::move(c));
+    s->views.push_back({index, 0, s->cameras.back().T_camera_rig, s->cameras.back().id});
+  }
+  const std::string units = j.value("units", std::string());
+  if (model == "affine") {
+    s->units = "unscaled (the affine planar solution is known up to scale, docs/math.md §A.9)";
+    s->note = "affine cameras (scaled orthographic, Angst & Pollefeys): each camera is P (2x4, px <- rig frame), not a "
+              "pinhole camera; its position along the viewing direction is not determined";
+  } else {
+    s->units = units.empty() ? "unscaled (docs/math.md §A.9)" : units;
+    s->note = "perspective planar result: T_camera_rig maps rig-frame points into the camera's optical frame; each "
+              "camera's translation along the motion axis is not observable";
+  }
+}
+
+void LoadRefplane(const Json& j, const std::string& what, const std::string& obs_path, ExportScene* s) {
+  const std::string kind = j.value("frame_kind", std::string("projective"));
+  s->model = kind == "metric" ? "metric" : "projective";
+  std::optional<io::Observations> obs;
+  if (!obs_path.empty()) obs = io::ReadObservations(obs_path);
+  if (!j.contains("views") || !j["views"].is_array() || j["views"].empty()) throw InputError(what + ": no views");
+  std::map<std::string, int> camera_index;
+  std::size_t vi = 0;
+  for (const Json& v : j["views"]) {
+    const std::string vw = what + ": views[" + std::to_string(vi++) + "]";
+    const std::string cam = v.value("camera", std::string());
+    if (cam.empty()) throw InputError(vw + ": no camera");
+    if (!v.contains("P")) throw InputError(vw + ": no P");
+    const Eigen::Matrix<double, 3, 4> P = Matrix(v["P"], 3, 4, vw + " P");
+    Eigen::Matrix3d K, R;
+    Eigen::Vector3d t;
+    if (!DecomposeProjection(P, &K, &R, &t)) throw InputError(vw + ": P is singular");
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    T.topLeftCorner<3, 3>() = R;
+    T.topRightCorner<3, 1>() = t;
+    auto it = camera_index.find(cam);
+    if (it == camera_index.end()) {
+      ExportCamera c;
+      c.id = cam;
+      c.model.K = {K(0, 0), K(1, 1), K(0, 2), K(1, 2)};
+      c.T_camera_rig = T;
+      if (obs) {
+        const io::CameraInfo* info = obs->FindCamera(cam);
+        if (info && info->width > 0) c.model.image_size = {info->width, info->height};
+      }
+      it = camera_index.emplace(cam, static_cast<int>(s->cameras.size())).first;
+      s->cameras.push_back(c);
+    }
+    const int64_t utime = v.value("utime", int64_t{0});
+    s->views.push_back({it->second, utime, T, cam + "/" + std::to_string(utime)});
+  }
+  if (j.contains("points") && j["points"].is_object()) {
+    for (const auto& [id, xyz] : j["points"].items()) {
+      ExportPoint p;
+      p.id = id;
+      p.X_object = p.X_rig = Vec3(xyz, what + ": point " + id);
+      s->points.push_back(p);
+    }
+  }
+  s->units = kind == "metric" ? j.value("units", std::string("reference-square units (metric frame)"))
+                              : "projective (the reconstruction frame is known up to a 3-D homography)";
+  s->note = kind == "metric"
+                ? "reference-plane result in a metric frame: K, R, t from P = K [R | t] per view"
+                : "reference-plane result in a PROJECTIVE frame: K, R, t come from an RQ decomposition of each view's P "
+                  "and are what a Euclidean camera would need to produce P in that frame, not the true intrinsics "
+                  "and pose (solve with --metric for those)";
+}
+
+}  // namespace
+
+bool ExportScene::all_affine() const {
+  return std::all_of(cameras.begin(), cameras.end(), [](const ExportCamera& c) { return c.affine; });
+}
+bool ExportScene::any_affine() const {
+  return std::any_of(cameras.begin(), cameras.end(), [](const ExportCamera& c) { return c.affine; });
+}
+
+bool DecomposeProjection(const Eigen::Matrix<double, 3, 4>& P_in, Eigen::Matrix3d* K, Eigen::Matrix3d* R,
+                         Eigen::Vector3d* t) {
+  Eigen::Matrix<double, 3, 4> P = P_in;
+  Eigen::Matrix3d M = P.leftCols<3>();
+  const double det = M.determinant();
+  if (!std::isfinite(det) || std::abs(det) < 1e-300) return false;
+  if (det < 0) P = -P, M = -M;
+  // RQ from QR: with J the row reversal, (J M)^T = Q U  =>  M = (J U^T J) (J Q^T).
+  Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
+  J(0, 2) = J(1, 1) = J(2, 0) = 1;
+  Eigen::HouseholderQR<Eigen::Matrix3d> qr((J * M).transpose());
+  const Eigen::Matrix3d Q = qr.householderQ();
+  const Eigen::Matrix3d U = qr.matrixQR().triangularView<Eigen::Upper>();
+  Eigen::Matrix3d k = J * U.transpose() * J, r = J * Q.transpose();
+  const Eigen::Vector3d sign(k(0, 0) < 0 ? -1 : 1, k(1, 1) < 0 ? -1 : 1, k(2, 2) < 0 ? -1 : 1);
+  k = k * sign.asDiagonal();
+  r = sign.asDiagonal() * r;
+  if (r.determinant() < 0) return false;  // cannot happen with det(M) > 0 and a positive diagonal
+  const double s = k(2, 2);
+  *K = k / s;
+  *R = r;
+  *t = K->inverse() * (P.col(3) / s);
+  return K->allFinite() && R->allFinite() && t->allFinite();
+}
+
+ExportScene LoadExportScene(const std::string& result_path, const std::string& observations_path) {
+  const Json j = io::ParseJson(io::ReadTextFile(result_path), result_path);
+  ExportScene s;
+  s.source_format = j.value("format", std::string());
+  if (s.source_format == "rigrecon.planar_result/1") {
+    LoadPlanar(j, result_path, &s);
+    ImageSizesFromObservations(observations_path, &s);
+  } else if (s.source_format == "rigrecon.refplane_result/1") {
+    LoadRefplane(j, result_path, observations_path, &s);
+  } else {
+    throw InputError(result_path + ": not a rigrecon result (format '" + s.source_format +
+                     "'; expected rigrecon.planar_result/1 or rigrecon.refplane_result/1)");
+  }
+  const std::string status = j.value("status", std::string("OK"));
+  if (status != "OK") s.note += "; the result's status is " + status + ", not OK";
+  return s;
+}
+
+double ScaleToTagSize(ExportScene* scene, double tag_size) {
+  if (!(tag_size > 0) || !std::isfinite(tag_size)) throw InputError("--tag-size must be positive");
+  std::map<std::pair<int, std::string>, std::map<int, Eigen::Vector3d>> corners;  // (camera, tag) -> k -> X
+  for (const auto& p : scene->points) {
+    const auto colon = p.id.find(':');
+    if (colon == std::string::npos || p.id.size() != colon + 2 || p.id[colon + 1] < '0' || p.id[colon + 1] > '3') continue;
+    corners[{p.camera, p.id.substr(0, colon)}][p.id[colon + 1] - '0'] = p.X_object;
+  }
+  std::vector<double> edges;
+  for (const auto& [key, c] : corners) {
+    if (c.size() != 4) continue;
+    for (int k = 0; k < 4; ++k) edges.push_back((c.at(k) - c.at((k + 1) % 4)).norm());
+  }
+  if (edges.empty()) throw InputError("--tag-size: no tag with all four corners in the result");
+  std::nth_element(edges.begin(), edges.begin() + static_cast<long>(edges.size() / 2), edges.end());
+  const double median = edges[edges.size() / 2];
+  if (!(median > 0)) throw InputError("--tag-size: the tags' squares have no size in the result");
+  const double s = tag_size / median;
+  for (auto& p : scene->points) p.X_object *= s, p.X_rig *= s;
+  for (auto& c : scene->cameras) {
+    c.T_camera_rig.topRightCorner<3, 1>() *= s;
+    if (c.affine) c.P_affine.leftCols<3>() /= s, c.rho /= s;
+  }
+  for (auto& v : scene->views) v.T_camera_rig.topRightCorner<3, 1>() *= s;
+  scene->units = "m (scaled so that the tags' edges are " + std::to_string(tag_size) + " m)";
+  return s;
+}
+
+}  // namespace rigrecon::exporter

@@ -57,3 +57,4 @@ if(RIGRECON_BUILD_TOOLS)
   add_dependencies(demo_programs rigrecon-synth rigrecon-capture rigrecon-reconstruct rigrecon-logstat rigrecon-eval
                    rigrecon-plot)
 endif()
+include(RigreconInstall)   # install() rules and the Debian package (cpack -G DEB), after every target

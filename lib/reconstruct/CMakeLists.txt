@@ -1,6 +1,6 @@
 # The reconstruction service (docs/architecture.md §1): one part per stage, Reconstructor wires them.
 rigrecon_add_library(reconstruct
-  SOURCES continuity.cc keyframes.cc sliding_window.cc solver_inputs.cc merge_policy.cc trajectory.cc
+  SOURCES continuity.cc input_timeline.cc keyframes.cc sliding_window.cc solver_inputs.cc merge_policy.cc trajectory.cc
           solve_worker.cc solve_queue.cc messages.cc result_json.cc reconstructor.cc service.cc
   DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes rigrecon::linalg
        rigrecon::planar Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)

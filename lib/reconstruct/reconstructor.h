@@ -43,6 +43,7 @@
 #include "reconstruct/sliding_window.h"
 #include "reconstruct/solve_queue.h"
 #include "reconstruct/solver_inputs.h"
+#include "reconstruct/input_timeline.h"
 #include "reconstruct/solvers.h"
 #include "reconstruct/trajectory.h"
 #include "rigrecon/planar_motion_t.hpp"
@@ -140,6 +141,9 @@ class Reconstructor {
   void ExecuteRefplane(RefplaneJob* job);
   void CompleteRefplane(RefplaneJob* job);
   int64_t Now() const { return clock_ ? clock_() : 0; }
+  // The TAGS_ validator behind InputTimeline (input_timeline.h): a replay starting over -> StartOver().
+  bus::Validator<tag_frame_t> TimelineValidator();
+  void StartOver();
 
   // Configuration and collaborators.
   config::RigConfig rig_cfg_;
@@ -151,6 +155,7 @@ class Reconstructor {
   std::function<int64_t()> clock_;
   bus::ChannelNames names_;
   std::unique_ptr<bus::TagFrameValidator> validator_;
+  InputTimeline timeline_{InputTimelineOptions{1}};
   bus::MessageRouter* router_ = nullptr;
   WindowContext context_;  // cameras, tag roles, image sizes (solver_inputs.h)
 

@@ -11,6 +11,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"rigrecon-eval: score a result against ground truth after the gauge alignment of docs/math.md §A.9 / B.9"};
   app.require_subcommand(1);
+  rigrecon::SetCliExample(app, "rigrecon-eval planar --result R.json --truth demo-out/rig/groundtruth.json");
   rigrecon::planar::RegisterEvalCommand(app);
   rigrecon::refplane::RegisterEvalCommand(app);
   return rigrecon::RunCliApp(app, argc, argv, "rigrecon-eval");

@@ -11,6 +11,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"rigrecon-solve: batch reconstruction from observations JSON (docs/formats.md)"};
   app.require_subcommand(1);
+  rigrecon::SetCliExample(app, "rigrecon-solve planar --in demo-out/rig/observations.json --out R.json --refine");
   rigrecon::planar::RegisterSolveCommand(app);
   rigrecon::refplane::RegisterSolveCommand(app);
   return rigrecon::RunCliApp(app, argc, argv, "rigrecon-solve");

@@ -97,7 +97,7 @@ Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions 
   limits.backwards_tolerance_us = rig.reconstruct.backwards_tolerance_us;
   validator_ = std::make_unique<bus::TagFrameValidator>(limits, names_, clock_);
   timeline_ = InputTimeline({std::max<int64_t>(rig.reconstruct.window * rig.reconstruct.period_us,
-                                               options_.backwards_tolerance_us + 1)});
+                                               rig.reconstruct.backwards_tolerance_us + 1)});
   if (!refplane_ || !rig.tags.reference_id) last_refplane_status_ = "NOT_CONFIGURED";
 }
 
@@ -130,17 +130,15 @@ bus::Validator<tag_frame_t> Reconstructor::TimelineValidator() {
 
 // A new timeline (input_timeline.h): everything learnt from the old one goes; counters and seqs continue.
 void Reconstructor::StartOver() {
-  if (async_) WaitForSolves();
+  WaitForSolves();  // results of the old timeline are completed (published) before everything is reset
   GetLogger("reconstruct")->info("input time went back by {:.1f} s (a replay started over): starting a new reconstruction",
                                  static_cast<double>(timeline_.last_jump_us()) * 1e-6);
-  for (const auto& id : camera_ids_) validator_->ResetCamera(id);
-  sync_ = sync::FrameSynchronizer(MakeSyncOptions(rig_cfg_, options_));
-  history_.clear();
-  since_solve_ = 0;
-  rig_ = RigModel{};
-  rig_rms_px_ = traj_sq_sum_ = 0;
-  trajectory_.clear();
-  trajectory_until_ = traj_obs_ = last_refplane_utime_ = 0;
+  for (const auto& id : context_.camera_ids) validator_->ResetCamera(id);
+  sync_ = sync::FrameSynchronizer(MakeSyncOptions(rig_cfg_));
+  window_ = SlidingWindow(MakeWindowOptions(rig_cfg_.reconstruct));
+  rig_ = AccumulatedRig{};
+  trajectory_ = Trajectory(rig_cfg_.reconstruct.max_trajectory_frames);
+  last_refplane_utime_ = 0;
   last_window_.reset();
   last_ok_window_.reset();
   std::fill(last_frame_utime_.begin(), last_frame_utime_.end(), 0);

@@ -1,6 +1,7 @@
 # Planar-motion solver (Angst & Pollefeys, ECCV 2010; docs/math.md §A), its scene generator, scoring and refinement.
 rigrecon_add_library(planar
   SOURCES planar_solver.cc planar_scene.cc planar_eval.cc planar_refine.cc planar_result_io.cc
+          perspective_camera.cc perspective_solver.cc perspective_scene.cc perspective_eval.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg Ceres::ceres)
 
@@ -19,4 +20,6 @@ if(RIGRECON_BUILD_TOOLS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/planar_batch_test.sh ${PROJECT_BINARY_DIR}/bin
     LABELS e2e)
 endif()
+# Perspective solver: ~30 s in Release on an idle core (multi-start bundle adjustments), minutes under ASan.
+rigrecon_add_test(perspective_solver_test SOURCES perspective_solver_test.cc DEPS rigrecon::planar LABELS slow nosan TIMEOUT 900)
 rigrecon_add_test(planar_align_test SOURCES planar_align_test.cc DEPS rigrecon::planar)

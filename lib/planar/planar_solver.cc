@@ -298,8 +298,17 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
   // Factorization W = Mh Ah (Mh F x 5 orthonormal).
   Eigen::MatrixXd Mh(F, 5), Ah(5, C);
   Eigen::VectorXd sv;
-  bool two_points = (C == 4);
-  if (two_points) {
+  // The rank-4 + ones form (Sec 5.1): always for two points; with kCentredSvd the ML rank-4 + constant fit of
+  // the column-centred W (MATH A.1, option 'centered').
+  const bool centred = options.factorization == PlanarFactorization::kCentredSvd && C > 4 && F > 5;
+  bool two_points = (C == 4) || centred;
+  if (centred) {
+    const Eigen::MatrixXd Wc = W.rowwise() - W.colwise().mean();
+    const linalg::Svd svd = linalg::BdcSvd(Wc, Eigen::ComputeThinU);
+    sv = svd.singular_values;
+    Mh.leftCols<4>() = svd.U.leftCols<4>();
+    Mh.col(4).setConstant(1.0 / std::sqrt(static_cast<double>(F)));
+  } else if (two_points) {
     // Sec 5.1: rank 4 + the ones column; Mh = orth([U_4, 1]).
     const linalg::Svd svd = linalg::JacobiSvd(W, Eigen::ComputeThinU);
     sv = svd.singular_values;

@@ -59,6 +59,8 @@ struct PlanarMotionProblem {
 enum class PlanarFactorization {
   kSubspaceIteration,  // rank-5 subspace by block subspace iteration (default; ~10x cheaper than a full SVD)
   kFullSvd,            // one thin BDCSVD of W (the baseline; all singular values reported)
+  kCentredSvd,         // rank 4 of the column-centred W plus the ones column (MATH A.1 'centered': the ML rank-4 +
+                       // constant fit); a second start for the perspective solver (docs/math.md §D.1)
 };
 
 struct PlanarMotionOptions {

@@ -12,6 +12,8 @@
 #include <Eigen/Dense>
 #include <benchmark/benchmark.h>
 
+#include "planar/perspective_scene.h"
+#include "planar/perspective_solver.h"
 #include "planar/planar_eval.h"
 #include "planar/planar_refine.h"
 #include "planar/planar_scene.h"
@@ -91,6 +93,56 @@ void BM_Refine(benchmark::State& state) {
   state.counters["ms_per_iteration"] = rs.time_ms / std::max(rs.iterations, 1);
 }
 
+// Perspective model (docs/math.md §D.1), one window of 4 cameras x 20 points, F = 60, sigma = 0.5 px, cameras at
+// 6 object half-sizes with 90 deg radtan lenses.
+PerspectiveScene PerspectiveBenchScene() {
+  PerspectiveSceneOptions o;
+  o.num_cameras = 4;
+  o.num_points_per_camera = 20;
+  o.num_frames = 60;
+  o.camera_distance = 6.0;
+  o.fov_deg = 90.0;
+  o.lens = SceneLens::kRadtan;
+  o.noise_sigma_px = 0.5;
+  o.seed = 11;
+  return MakePerspectiveScene(o);
+}
+
+// The perspective bundle adjustment from a warm start (the true parameters: what a window seeded by the previous
+// window's estimate starts from), to convergence. Arg: iteration cap (0 = 100).
+void BM_PerspectiveRefine(benchmark::State& state) {
+  const PerspectiveScene scene = PerspectiveBenchScene();
+  const int cap = state.range(0) > 0 ? static_cast<int>(state.range(0)) : 100;
+  PerspectiveRefineReport rep;
+  for (auto _ : state) {
+    PerspectivePlanarSolution s = scene.truth;
+    RefinePerspectivePlanarMotion(scene.problem, {}, cap, &s, &rep);
+    benchmark::DoNotOptimize(s.angle.data());
+  }
+  if (!rep.success) state.SkipWithError(rep.message.c_str());
+  state.counters["rms_before"] = rep.initial_rms_px;
+  state.counters["rms_after"] = rep.final_rms_px;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["ms_per_iteration"] = rep.time_ms / std::max(rep.iterations, 1);
+}
+
+// The whole perspective solve from nothing: undistortion, two affine closed forms, four starts, per-camera seed
+// choice, bundle adjustment.
+void BM_PerspectiveSolve(benchmark::State& state) {
+  const PerspectiveScene scene = PerspectiveBenchScene();
+  PerspectivePlanarSolution s;
+  PerspectivePlanarSummary sum;
+  for (auto _ : state) {
+    SolvePerspectivePlanarMotion(scene.problem, {}, &s, &sum);
+    benchmark::DoNotOptimize(s.angle.data());
+  }
+  if (!sum.IsOk()) state.SkipWithError(sum.message.c_str());
+  state.counters["rms_px"] = sum.rms_px;
+  state.counters["iterations"] = sum.iterations;
+}
+
+BENCHMARK(BM_PerspectiveRefine)->Arg(0)->Arg(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PerspectiveSolve)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_ThinBdcsvdOfW)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ClosedFormSolve)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ClosedFormSolveFullSvd)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);

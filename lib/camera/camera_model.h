@@ -95,7 +95,7 @@ class Undistorter {
 // model's (fixed, double) coefficients.
 template <typename T>
 void NormalisedToPixel(const CameraModel& cam, const T xy[2], T uv[2]) {
-  T xy_d[2];
+  T xy_d[2] = {T(0.0), T(0.0)};  // initialised: GCC 12 -O3 -Wmaybe-uninitialized through Distort's switch
   Distort(cam.distortion.model, cam.distortion.coeffs.data(), static_cast<int>(cam.distortion.coeffs.size()),
           xy, xy_d);
   uv[0] = T(cam.K[0]) * xy_d[0] + T(cam.K[2]);

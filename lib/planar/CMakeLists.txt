@@ -1,8 +1,8 @@
 # Planar-motion solver (Angst & Pollefeys, ECCV 2010; docs/math.md §A), its scene generator, scoring and refinement.
 rigrecon_add_library(planar
   SOURCES planar_solver.cc planar_scene.cc planar_eval.cc planar_refine.cc planar_result_io.cc
-          perspective_camera.cc perspective_solver.cc perspective_scene.cc perspective_eval.cc
-  DEPS rigrecon::common rigrecon::io Eigen3::Eigen
+          perspective_solver.cc perspective_scene.cc perspective_eval.cc
+  DEPS rigrecon::common rigrecon::io rigrecon::camera Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg Ceres::ceres)
 
 rigrecon_add_test(planar_solver_test SOURCES planar_solver_test.cc DEPS rigrecon::planar)

@@ -11,31 +11,31 @@ namespace rigrecon::planar {
 namespace {
 
 // Lens of camera k and the focal length that makes the image half-width span half the field of view.
-PerspectiveIntrinsics MakeLens(SceneLens lens, int k, double fov_deg, int width, int height, std::mt19937* rng) {
+camera::CameraModel MakeLens(SceneLens lens, int k, double fov_deg, int width, int height, std::mt19937* rng) {
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  PerspectiveIntrinsics in;
+  camera::CameraModel in;
+  in.image_size = {width, height};
   SceneLens l = lens;
   if (l == SceneLens::kMixed) l = (k % 2 == 0) ? SceneLens::kRadtan : SceneLens::kEquidistant;
   switch (l) {
     case SceneLens::kPinhole:
     case SceneLens::kMixed:
-      in.model = LensDistortion::kNone;
+      in.distortion.model = camera::DistortionModel::kNone;
       break;
     case SceneLens::kRadtan:  // barrel, monotonic over the image for fields of view up to ~100 deg
-      in.model = LensDistortion::kRadtan;
-      in.coeffs = {-0.12 + 0.03 * uni(*rng), 0.02 + 0.005 * uni(*rng), 1e-3 * uni(*rng), 1e-3 * uni(*rng),
+      in.distortion.model = camera::DistortionModel::kRadTan;
+      in.distortion.coeffs = {-0.12 + 0.03 * uni(*rng), 0.02 + 0.005 * uni(*rng), 1e-3 * uni(*rng), 1e-3 * uni(*rng),
                    -0.002 * (1.0 + uni(*rng))};
       break;
     case SceneLens::kEquidistant:  // cv::fisheye-like coefficients
-      in.model = LensDistortion::kEquidistant;
-      in.coeffs = {-0.01 + 0.01 * uni(*rng), 0.003 * uni(*rng), -0.001 * (1.0 + uni(*rng)), 2e-4 * uni(*rng)};
+      in.distortion.model = camera::DistortionModel::kEquidistant;
+      in.distortion.coeffs = {-0.01 + 0.01 * uni(*rng), 0.003 * uni(*rng), -0.001 * (1.0 + uni(*rng)), 2e-4 * uni(*rng)};
       break;
   }
   const double half = 0.5 * fov_deg * M_PI / 180.0;
-  double xd = 0.0, yd = 0.0;
-  DistortNormalised(in, std::tan(half), 0.0, &xd, &yd);
+  const double xd = in.Distort(Eigen::Vector2d(std::tan(half), 0.0)).x();
   const double f = 0.5 * width / xd * (1.0 + 0.02 * uni(*rng));
-  in.K = Eigen::Vector4d(f, f * (1.0 + 0.002 * uni(*rng)), 0.5 * width + 5.0 * uni(*rng), 0.5 * height + 5.0 * uni(*rng));
+  in.K = {f, f * (1.0 + 0.002 * uni(*rng)), 0.5 * width + 5.0 * uni(*rng), 0.5 * height + 5.0 * uni(*rng)};
   return in;
 }
 

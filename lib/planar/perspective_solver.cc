@@ -37,7 +37,7 @@ Eigen::Matrix3d RotZ(double a) {
 // the rig frame), s (3, object point). A point at or behind the camera makes the evaluation fail, so
 // Levenberg-Marquardt never steps through the image plane (cheirality).
 struct PerspectiveReprojection {
-  PerspectiveReprojection(double u, double v, const PerspectiveIntrinsics* intr, const Eigen::Matrix3d& R0)
+  PerspectiveReprojection(double u, double v, const camera::CameraModel* intr, const Eigen::Matrix3d& R0)
       : u_(u), v_(v), intr_(intr), R0_(R0) {}
   template <typename T>
   bool operator()(const T* pose, const T* dw, const T* C, const T* s, T* r) const {
@@ -51,13 +51,13 @@ struct PerspectiveReprojection {
     for (int i = 0; i < 3; ++i) Xc[i] = R0_(i, 0) * y[0] + R0_(i, 1) * y[1] + R0_(i, 2) * y[2];
     if (!(Xc[2] > T(0.0))) return false;
     T uv[2];
-    ProjectCameraPoint(*intr_, Xc, uv);
+    camera::ProjectToPixel(*intr_, Xc, uv);
     r[0] = uv[0] - u_;
     r[1] = uv[1] - v_;
     return true;
   }
   double u_, v_;
-  const PerspectiveIntrinsics* intr_;
+  const camera::CameraModel* intr_;
   Eigen::Matrix3d R0_;
 };
 
@@ -151,7 +151,7 @@ std::string PerspectivePlanarSummary::BriefReport() const {
   return os.str();
 }
 
-Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& sol, const PerspectiveIntrinsics& intr,
+Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& sol, const camera::CameraModel& intr,
                                            int camera_index) {
   const auto& c = sol.cameras[static_cast<std::size_t>(camera_index)];
   const Eigen::Index F = sol.angle.size();
@@ -165,7 +165,7 @@ Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& sol,
       X.head<2>() += sol.t.col(f);
       const Eigen::Vector3d Xc = R * X + tc;
       double uv[2];
-      ProjectCameraPoint(intr, Xc.data(), uv);
+      camera::ProjectToPixel(intr, Xc.data(), uv);
       W(f, 2 * n) = uv[0];
       W(f, 2 * n + 1) = uv[1];
     }
@@ -522,7 +522,7 @@ bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const
     return finish(Fail(summary, PlanarMotionStatus::kInvalidInput, "one intrinsics entry per camera needed"));
   for (int k = 0; k < K; ++k) {
     const auto& c = obs.cameras[static_cast<std::size_t>(k)];
-    const std::string why = problem.intrinsics[static_cast<std::size_t>(k)].Problem();
+    const std::string why = problem.intrinsics[static_cast<std::size_t>(k)].Validate();
     if (!why.empty()) return finish(Fail(summary, PlanarMotionStatus::kInvalidInput, "camera '" + c.id + "': " + why));
     if (c.W.rows() != F || c.W.cols() != 2 * static_cast<Eigen::Index>(c.point_ids.size()) || !c.W.allFinite())
       return finish(Fail(summary, PlanarMotionStatus::kInvalidInput,
@@ -539,11 +539,13 @@ bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const
   for (int k = 0; k < K; ++k) {
     const auto& intr = problem.intrinsics[static_cast<std::size_t>(k)];
     mean_f += 0.5 * (intr.K[0] + intr.K[1]) / K;
+    const camera::Undistorter undistorter(intr);
     Eigen::MatrixXd& W = normalised.cameras[static_cast<std::size_t>(k)].W;
     for (Eigen::Index f = 0; f < W.rows(); ++f)
       for (Eigen::Index j = 0; j + 1 < W.cols(); j += 2) {
-        Eigen::Vector2d xy;
-        if (!UnprojectPixel(intr, Eigen::Vector2d(W(f, j), W(f, j + 1)), &xy))
+        const camera::UnprojectResult un = undistorter.Unproject(Eigen::Vector2d(W(f, j), W(f, j + 1)));
+        const Eigen::Vector2d& xy = un.xy;
+        if (!un.ok())
           return finish(Fail(summary, PlanarMotionStatus::kInvalidInput,
                              "camera '" + obs.cameras[static_cast<std::size_t>(k)].id +
                                  "': a pixel lies outside the invertible part of its lens model"));

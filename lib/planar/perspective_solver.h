@@ -41,14 +41,14 @@
 
 #include <Eigen/Core>
 
-#include "planar/perspective_camera.h"
+#include "camera/camera_model.h"
 #include "planar/planar_solver.h"
 
 namespace rigrecon::planar {
 
 struct PerspectivePlanarProblem {
   PlanarMotionProblem observations;                // pixels, F frames, K cameras (the affine solver's layout)
-  std::vector<PerspectiveIntrinsics> intrinsics;   // K, same order as observations.cameras
+  std::vector<camera::CameraModel> intrinsics;     // K, lens distortion; same order as observations.cameras
   double tag_size = 0.0;                           // m, > 0: points "<tag>:<k>" are corners of squares this big
 };
 
@@ -134,7 +134,7 @@ void ApplyPerspectiveGauge(double tag_size, PerspectivePlanarSolution* solution,
 
 // Pixels of camera k in the problem's layout (F x 2 N_k), and the RMS 2-D reprojection error over all cameras.
 Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& solution,
-                                           const PerspectiveIntrinsics& intrinsics, int camera_index);
+                                           const camera::CameraModel& intrinsics, int camera_index);
 double PerspectiveReprojectionRms(const PerspectivePlanarProblem& problem, const PerspectivePlanarSolution& solution);
 
 // Smallest depth X_c[2] of any point of any camera at any frame (> 0 for a valid solution).

@@ -2,7 +2,8 @@
 rigrecon_add_library(planar
   SOURCES planar_solver.cc planar_pipeline.cc planar_scene.cc planar_alignment.cc planar_refinement.cc
           planar_result_io.cc
-  DEPS rigrecon::common rigrecon::io Eigen3::Eigen
+          perspective_solver.cc perspective_scene.cc perspective_eval.cc
+  DEPS rigrecon::common rigrecon::io rigrecon::camera Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg Ceres::ceres)
 
 rigrecon_add_test(planar_solver_test SOURCES planar_solver_test.cc DEPS rigrecon::planar)

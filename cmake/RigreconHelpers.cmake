@@ -16,6 +16,14 @@ if(RIGRECON_SANITIZE)
   target_link_options(rigrecon_build_options INTERFACE -fsanitize=address,undefined)
 endif()
 
+if(RIGRECON_FUZZ)
+  # The fuzz tree (fuzz/CMakeLists.txt): libFuzzer coverage on every rigrecon target, ASan + UBSan; the
+  # harnesses add -fsanitize=fuzzer at link time.
+  target_compile_options(rigrecon_build_options INTERFACE
+    -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -g)
+  target_link_options(rigrecon_build_options INTERFACE -fsanitize=address,undefined)
+endif()
+
 # rigrecon_add_library(<module> SOURCES ... [HEADERS_DIR dir] [DEPS ...] [PRIVATE_DEPS ...])
 # Defines target rigrecon_<module> with alias rigrecon::<module>; public include root is lib/ (so headers are
 # included as "planar/planar_solver.h").

@@ -25,6 +25,8 @@ const char* RejectReasonName(RejectReason reason) {
     case RejectReason::kTimeBackwards: return "time_backwards";
     case RejectReason::kTimeFuture: return "time_future";
     case RejectReason::kBadValue: return "bad_value";
+    case RejectReason::kDuplicateId: return "duplicate_id";
+    case RejectReason::kTimeJump: return "time_jump";
     case RejectReason::kHandlerError: return "handler_error";
     case RejectReason::kCount: break;
   }

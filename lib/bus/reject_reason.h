@@ -33,6 +33,8 @@ enum class RejectReason : int {
   kTimeBackwards,     // utime before the previous accepted one by more than the tolerance
   kTimeFuture,        // utime too far ahead of the clock
   kBadValue,          // another field out of its valid range (e.g. negative seq)
+  kDuplicateId,       // one tag id twice in one frame
+  kTimeJump,          // utime far ahead of what the camera's recent frames and their receive times predict
   // Handling.
   kHandlerError,      // the subscriber's handler threw; the exception was caught and counted
   kCount

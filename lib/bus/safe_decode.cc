@@ -118,6 +118,12 @@ class Walker {
             return OverBuffer(fpath_of(), len, 1, static_cast<std::size_t>(end_ - p_));
           }
           if (p_[len - 1] != 0) return {RejectReason::kBadString, fpath_of() + ": string not NUL-terminated"};
+          // A NUL inside: lcm-gen decodes it into the std::string but encodes only up to it (strlen), and
+          // C-string consumers (logs, the other languages' decoders) would see another string (found by
+          // fuzz/fuzz_bus: accepted bytes that did not re-encode to themselves).
+          if (std::memchr(p_, 0, static_cast<std::size_t>(len - 1)) != nullptr) {
+            return {RejectReason::kBadString, fpath_of() + ": NUL inside the string"};
+          }
           if (dump_) dump_->push_back(ElementPath(f, fpath_of(), e, dimv) + "=" + std::string(reinterpret_cast<const char*>(p_), len - 1));
           p_ += len;
         }

@@ -1,4 +1,5 @@
 #include "capture/capture_daemon.h"
+#include "io/json_util.h"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -133,13 +134,21 @@ void CaptureDaemon::WriteJson(const rigrecon::tag_frame_t& msg) {
                           {"corners", corners}});
   }
   line["detections"] = std::move(detections);
-  const std::string text = line.dump() + "\n";
+  const std::string text = io::DumpJson(line) + "\n";
   if (std::fwrite(text.data(), 1, text.size(), json_) != text.size() || std::fflush(json_) != 0) {
     RecordError("cannot write --json-out " + options_.json_out + ": " + std::strerror(errno));
   }
 }
 
 void CaptureDaemon::ProcessFrame(const Frame& frame) {
+  if (const std::string why = detector_->options().CheckImageSize(frame.gray.cols, frame.gray.rows); !why.empty()) {
+    // Lost like an unreadable file: seq advances so the loss is a gap, the reason is counted.
+    ++seq_;
+    ++dropped_;
+    last_read_failed_ = true;
+    RecordError(frame.source + ": " + why);
+    return;
+  }
   const int64_t t0 = MonotonicUtime();
   std::vector<TagDetection> detections = detector_->Detect(frame.gray);
   const int64_t detect_us = MonotonicUtime() - t0;

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 
@@ -13,20 +15,17 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "capture/image_probe.h"
 #include "common/check.h"
 
 namespace rigrecon::capture {
 namespace {
 
-bool LooksLikeJpeg(const std::vector<uint8_t>& bytes) {
-  return bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
-}
-
-// libapriltag's decoder. Returns false when pjpeg cannot decode; *pjpeg_error is its error code (0 if it
-// produced no image for another reason).
-bool DecodeWithPjpeg(const uint8_t* data, std::size_t size, uint32_t flags, cv::Mat* gray, int* pjpeg_error) {
+// libapriltag's decoder; only ever given files ProbeImage() walked (kBaselineJpeg, ok), which it decodes
+// without leaving its buffers. Returns false when pjpeg still reports an error; *pjpeg_error is its code.
+bool DecodeWithPjpeg(const uint8_t* data, std::size_t size, cv::Mat* gray, int* pjpeg_error) {
   int err = 0;
-  pjpeg_t* pj = pjpeg_create_from_buffer(const_cast<uint8_t*>(data), static_cast<int>(size), flags, &err);
+  pjpeg_t* pj = pjpeg_create_from_buffer(const_cast<uint8_t*>(data), static_cast<int>(size), 0, &err);
   *pjpeg_error = err;
   if (pj == nullptr) return false;
   bool ok = false;
@@ -60,39 +59,48 @@ bool DecodeWithOpenCv(const uint8_t* data, std::size_t size, cv::Mat* gray) {
 }  // namespace
 
 bool DecodeImageBuffer(const std::vector<uint8_t>& bytes, const std::string& name, cv::Mat* gray,
-                       std::string* error) {
+                       std::string* error, const ImageLimits& limits) {
   if (bytes.empty()) {
     *error = name + ": empty file";
     return false;
   }
-  if (LooksLikeJpeg(bytes)) {
-    // A truncated JPEG lacks its end-of-image marker; pjpeg would "hallucinate" the missing data and libjpeg
-    // would return a half-grey image, so check first (some writers pad after EOI: skip trailing zeros).
-    std::size_t end = bytes.size();
-    while (end > 2 && bytes[end - 1] == 0) --end;
-    if (end < 4 || bytes[end - 2] != 0xFF || bytes[end - 1] != 0xD9) {
-      *error = name + ": truncated JPEG (no end-of-image marker)";
-      return false;
-    }
-    int pjpeg_error = 0;
-    if (DecodeWithPjpeg(bytes.data(), bytes.size(), 0, gray, &pjpeg_error)) return true;
-    // pjpeg reads baseline JPEG only: other kinds (progressive, arithmetic coding) go to OpenCV. A truncated
-    // or corrupt baseline file is an error, not a case for OpenCV (libjpeg would return a half-grey image).
-    if (pjpeg_error == PJPEG_ERR_EOF || pjpeg_error == PJPEG_ERR_RESET || pjpeg_error == PJPEG_ERR_DHT ||
-        pjpeg_error == PJPEG_ERR_DQT || pjpeg_error == PJPEG_ERR_MISSING_DHT) {
-      *error = name + ": corrupt or truncated JPEG (libapriltag pjpeg error " + std::to_string(pjpeg_error) + ")";
-      return false;
-    }
+  // Nothing reaches a decoder before its header size is checked and, for baseline JPEG, the whole stream is
+  // walked (image_probe.h): truncated, corrupt and oversized files are dropped frames with a reason.
+  const ImageProbe probe = ProbeImage(bytes.data(), bytes.size(), limits);
+  if (!probe.ok) {
+    *error = name + ": " + probe.error;
+    return false;
   }
-  if (DecodeWithOpenCv(bytes.data(), bytes.size(), gray)) return true;
+  if (probe.kind == ImageKind::kBaselineJpeg) {
+    int pjpeg_error = 0;
+    if (DecodeWithPjpeg(bytes.data(), bytes.size(), gray, &pjpeg_error)) return true;
+    *error = name + ": corrupt JPEG (libapriltag pjpeg error " + std::to_string(pjpeg_error) + ")";
+    return false;
+  }
+  // PNG, and JPEG kinds pjpeg does not read (progressive, arithmetic coding, multi-scan): libpng / libjpeg.
+  if (DecodeWithOpenCv(bytes.data(), bytes.size(), gray)) {
+    if (gray->cols != probe.width || gray->rows != probe.height) {
+      *error = name + ": decoded " + std::to_string(gray->cols) + "x" + std::to_string(gray->rows) +
+               ", the header says " + std::to_string(probe.width) + "x" + std::to_string(probe.height);
+      return false;
+    }
+    return true;
+  }
   *error = name + ": cannot decode image (corrupt or unsupported format)";
   return false;
 }
 
-bool DecodeImageFile(const std::string& path, cv::Mat* gray, std::string* error) {
+bool DecodeImageFile(const std::string& path, cv::Mat* gray, std::string* error, const ImageLimits& limits) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     *error = path + ": cannot open (" + std::strerror(errno) + ")";
+    return false;
+  }
+  // A compressed image is smaller than its pixels: a file larger than the pixel cap is not read.
+  std::error_code ec;
+  const auto file_size = std::filesystem::file_size(path, ec);
+  if (!ec && file_size > static_cast<uintmax_t>(limits.max_pixels) * 4) {
+    *error = path + ": file of " + std::to_string(file_size) + " bytes is larger than any image under the cap";
     return false;
   }
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -100,7 +108,7 @@ bool DecodeImageFile(const std::string& path, cv::Mat* gray, std::string* error)
     *error = path + ": read error";
     return false;
   }
-  return DecodeImageBuffer(bytes, path, gray, error);
+  return DecodeImageBuffer(bytes, path, gray, error, limits);
 }
 
 PixelFormat ParsePixelFormat(const std::string& name) {
@@ -163,9 +171,14 @@ bool ConvertRawFrame(PixelFormat format, const uint8_t* data, std::size_t size, 
       return true;
     }
     case PixelFormat::kMjpeg: {
-      int pjpeg_error = 0;
-      if (DecodeWithOpenCv(data, size, gray) ||
-          DecodeWithPjpeg(data, size, PJPEG_MJPEG, gray, &pjpeg_error)) {  // pjpeg: JPEGs without DHT segments
+      // libjpeg (OpenCV) only: it brings the standard Huffman tables webcams leave out. The header's size is
+      // checked first (a frame claiming more than the cap is not decoded).
+      const ImageProbe probe = ProbeImage(data, size, ImageLimits{}, /*mjpeg=*/true);
+      if (!probe.ok) {
+        *error = "MJPEG frame: " + probe.error;
+        return false;
+      }
+      if (DecodeWithOpenCv(data, size, gray)) {
         if (gray->cols != width || gray->rows != height) {
           *error = "MJPEG frame is " + std::to_string(gray->cols) + "x" + std::to_string(gray->rows) +
                    ", format says " + std::to_string(width) + "x" + std::to_string(height);

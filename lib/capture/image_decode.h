@@ -7,16 +7,19 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include "capture/image_probe.h"
+
 namespace rigrecon::capture {
 
 // Decodes an image file to grey (CV_8UC1). JPEG goes through libapriltag's own decoder (pjpeg, Y channel),
 // which is what produced the AprilTag library's expected detections (OpenCV's libjpeg moves corners by up to
-// 0.1 px); JPEGs pjpeg cannot read (e.g. progressive) and all other formats go through OpenCV. Returns false
-// and sets *error on an unreadable or corrupt file.
-bool DecodeImageFile(const std::string& path, cv::Mat* gray, std::string* error);
-// Same, from bytes in memory; `name` only for messages and for the format guess.
+// 0.1 px); JPEGs pjpeg cannot read (e.g. progressive) and PNG go through OpenCV; other formats are refused.
+// Returns false and sets *error on an unreadable, corrupt or truncated file and on one whose header declares
+// more than `limits` (checked before decoding: image_probe.h).
+bool DecodeImageFile(const std::string& path, cv::Mat* gray, std::string* error, const ImageLimits& limits = {});
+// Same, from bytes in memory; `name` only for messages.
 bool DecodeImageBuffer(const std::vector<uint8_t>& bytes, const std::string& name, cv::Mat* gray,
-                       std::string* error);
+                       std::string* error, const ImageLimits& limits = {});
 
 // V4L2 pixel formats the daemon decodes.
 enum class PixelFormat { kGrey, kYuyv, kMjpeg };

@@ -19,10 +19,14 @@ void DetectorOptions::Check() const {
     os << ')';
     throw InputError(os.str());
   }
-  if (!std::isfinite(quad_decimate) || quad_decimate < 1.0) {
-    throw InputError("detector: quad_decimate must be >= 1 (got " + std::to_string(quad_decimate) + ")");
+  if (!(quad_decimate >= 1.0 && quad_decimate <= kMaxQuadDecimate)) {
+    throw InputError("detector: quad_decimate must be in 1.." + std::to_string(static_cast<int>(kMaxQuadDecimate)) +
+                     " (got " + std::to_string(quad_decimate) + ")");
   }
-  if (!std::isfinite(quad_sigma)) throw InputError("detector: quad_sigma must be finite");
+  if (!(std::fabs(quad_sigma) <= kMaxQuadSigma)) {
+    throw InputError("detector: quad_sigma must be in -" + std::to_string(static_cast<int>(kMaxQuadSigma)) + ".." +
+                     std::to_string(static_cast<int>(kMaxQuadSigma)) + " px (got " + std::to_string(quad_sigma) + ")");
+  }
   if (nthreads < 1 || nthreads > 64) {
     throw InputError("detector: nthreads must be in 1..64 (got " + std::to_string(nthreads) + ")");
   }
@@ -33,6 +37,25 @@ void DetectorOptions::Check() const {
     throw InputError("detector: max_hamming must be in 0..3 (got " + std::to_string(max_hamming) + ")");
   }
   if (!std::isfinite(min_decision_margin)) throw InputError("detector: min_decision_margin must be finite");
+}
+
+std::string DetectorOptions::CheckImageSize(int width, int height) const {
+  const auto decimated = [this](int n) {
+    if (quad_decimate <= 1.0) return n;
+    if (quad_decimate == 1.5) return n / 3 * 2;
+    return 1 + (n - 1) / static_cast<int>(quad_decimate);
+  };
+  const int w = width > 0 ? decimated(width) : 0;
+  const int h = height > 0 ? decimated(height) : 0;
+  // The blur kernel (apriltag.c: ksz = 4 |sigma|, made odd) must fit inside the decimated image.
+  int ksz = static_cast<int>(4 * std::fabs(quad_sigma));
+  if ((ksz & 1) == 0) ++ksz;
+  const int min_side = std::max(kMinDecimatedSide, ksz + 1);
+  if (w >= min_side && h >= min_side) return "";
+  std::ostringstream os;
+  os << "image " << width << "x" << height << " is too small for the detector (" << w << "x" << h
+     << " px after quad_decimate " << quad_decimate << ", need >= " << min_side << " px each way)";
+  return os.str();
 }
 
 struct TagDetector::Impl {
@@ -64,7 +87,7 @@ TagDetector::~TagDetector() {
 std::vector<TagDetection> TagDetector::Detect(const cv::Mat& gray) {
   RIGRECON_CHECK(gray.type() == CV_8UC1) << "TagDetector::Detect needs CV_8UC1, got type " << gray.type();
   std::vector<TagDetection> out;
-  if (gray.empty()) return out;
+  if (gray.empty() || !options_.CheckImageSize(gray.cols, gray.rows).empty()) return out;
   image_u8_t image{.width = gray.cols, .height = gray.rows, .stride = static_cast<int32_t>(gray.step[0]),
                    .buf = const_cast<uint8_t*>(gray.ptr<uint8_t>())};
   zarray_t* detections = apriltag_detector_detect(impl_->detector, &image);

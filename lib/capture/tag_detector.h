@@ -16,8 +16,9 @@ struct DetectorOptions {
   // libapriltag family name: tag16h5, tag25h9, tag36h10, tag36h11, tagCircle21h7, tagCircle49h12,
   // tagCustom48h12, tagStandard41h12, tagStandard52h13.
   std::string family = "tag36h11";
-  double quad_decimate = 2.0;      // >= 1: quads are found on an image decimated by this factor
-  double quad_sigma = 0.0;         // px: Gaussian blur of the segmentation image (0 = none)
+  double quad_decimate = 2.0;      // 1..kMaxQuadDecimate: quads are found on an image decimated by this factor
+  double quad_sigma = 0.0;         // px, |sigma| <= kMaxQuadSigma: Gaussian blur (< 0: sharpening) of the
+                                   // segmentation image (0 = none)
   int nthreads = 1;                // >= 1: libapriltag worker threads
   bool refine_edges = true;        // snap quad edges to strong gradients
   double decode_sharpening = 0.25; // >= 0: sharpening of the decoded bits
@@ -25,6 +26,16 @@ struct DetectorOptions {
   double min_decision_margin = 0;  // detections with a smaller decision margin are dropped
 
   void Check() const;  // throws InputError naming the bad parameter
+
+  // libapriltag has no guards of its own (SECURITY.md): tiny images crash its thresholding, a blur kernel wider
+  // than the image corrupts the heap. These are the ranges the options and images are held to.
+  static constexpr double kMaxQuadDecimate = 32.0;
+  static constexpr double kMaxQuadSigma = 10.0;   // kernel 4 sigma + 1 = 41 px
+  static constexpr int kMinDecimatedSide = 16;    // px, after decimation
+
+  // "" when libapriltag can take a width x height image with these options, else why not (the frame is then
+  // dropped with that reason). Decimation as libapriltag does it: 1.5 -> 2/3 size, else 1 + (n - 1) / floor(f).
+  std::string CheckImageSize(int width, int height) const;
 };
 
 struct TagDetection {
@@ -43,7 +54,8 @@ class TagDetector {
   TagDetector& operator=(const TagDetector&) = delete;
 
   // Detects tags in an 8-bit single-channel image (CV_8UC1, any stride; not copied). The filters of the options
-  // are applied; the order is libapriltag's.
+  // are applied; the order is libapriltag's. An image options().CheckImageSize() refuses gives no detections
+  // (callers drop such frames with that reason).
   std::vector<TagDetection> Detect(const cv::Mat& gray);
   const DetectorOptions& options() const { return options_; }
 

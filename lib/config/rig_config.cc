@@ -67,8 +67,9 @@ void DetectorConfig::Check() const {
                                                   "tagCircle49h12", "tagCustom48h12", "tagStandard41h12",
                                                   "tagStandard52h13"};
   if (kFamilies.count(family) == 0) throw InputError("detector.family: unknown tag family '" + family + "'");
-  if (!(quad_decimate >= 1.0)) throw InputError("detector.quad_decimate must be >= 1");
-  if (!(quad_sigma >= 0.0)) throw InputError("detector.quad_sigma must be >= 0");
+  // Upper bounds: what libapriltag can take (lib/capture/tag_detector.h, SECURITY.md).
+  if (!(quad_decimate >= 1.0 && quad_decimate <= 32.0)) throw InputError("detector.quad_decimate must be in 1..32");
+  if (!(quad_sigma >= 0.0 && quad_sigma <= 10.0)) throw InputError("detector.quad_sigma must be in 0..10");
   if (nthreads < 1 || nthreads > 64) throw InputError("detector.nthreads must be in 1..64");
   if (!(decode_sharpening >= 0.0)) throw InputError("detector.decode_sharpening must be >= 0");
   if (max_hamming < 0 || max_hamming > 3) throw InputError("detector.max_hamming must be in 0..3");
@@ -90,8 +91,28 @@ void CameraConfig::Check() const {
   if (!(fps > 0 && fps <= 1000)) throw InputError(w + ": fps must be in (0, 1000]");
   if (rate != "realtime" && rate != "max") throw InputError(w + ": rate must be realtime or max");
   if (width <= 0 || height <= 0) throw InputError(w + ": width and height must be positive");
+  if (width > 16384 || height > 16384) throw InputError(w + ": width and height must be <= 16384");
+  // Camera clock minus rig clock: clocks a day apart are not one rig (an absurd offset made the synchroniser
+  // walk its grid across the difference, SECURITY.md).
+  if (clock_offset_us < -86'400'000'000 || clock_offset_us > 86'400'000'000) {
+    throw InputError(w + ": clock_offset_us must be within +-86400000000 (one day)");
+  }
+  CheckIntrinsicsFile();
   if (pixel_format != "GREY" && pixel_format != "YUYV" && pixel_format != "MJPG" && pixel_format != "MJPEG") {
     throw InputError(w + ": pixel_format must be GREY, YUYV or MJPG");
+  }
+}
+
+void CameraConfig::CheckIntrinsicsFile() const {
+  if (intrinsics.empty()) return;
+  const std::string w = "camera '" + id + "': intrinsics file '" + intrinsics + "'";
+  std::error_code ec;
+  const fs::file_status st = fs::status(intrinsics, ec);
+  if (ec || !fs::exists(st)) throw InputError(w + " does not exist");
+  if (!fs::is_regular_file(st)) throw InputError(w + " is not a regular file");
+  std::ifstream in(intrinsics);
+  if (!in || in.peek() == std::ifstream::traits_type::eof()) {
+    throw InputError(w + (in ? " is empty" : " cannot be read"));
   }
 }
 
@@ -100,6 +121,12 @@ void ReconstructConfig::Check() const {
   if (step < 1) throw InputError("reconstruct.step must be >= 1");
   if (period_us <= 0) throw InputError("reconstruct.period_us must be positive");
   if (sync_tolerance_us <= 0) throw InputError("reconstruct.sync_tolerance_us must be positive");
+  // Upper and lower bounds of what a rig can mean (SECURITY.md "Configuration"): 1 kHz .. 0.1 Hz.
+  if (period_us < 1000 || period_us > 10'000'000) throw InputError("reconstruct.period_us must be in 1000..10000000");
+  if (sync_tolerance_us > 10'000'000) throw InputError("reconstruct.sync_tolerance_us must be <= 10000000");
+  if (window > 10000) throw InputError("reconstruct.window must be <= 10000");
+  if (keyframe_history > 100000) throw InputError("reconstruct.keyframe_history must be <= 100000");
+  if (max_buffer_frames > 100000) throw InputError("reconstruct.max_buffer_frames must be <= 100000");
   if (keyframe_history < window) throw InputError("reconstruct.keyframe_history must be >= window");
   if (max_buffer_frames < 4) throw InputError("reconstruct.max_buffer_frames must be >= 4");
 }
@@ -134,6 +161,7 @@ void RigConfig::Check() const {
     if (id < 0) throw InputError("tags.world_ids: negative id");
     if (!roles.insert(id).second) throw InputError("tags: id " + std::to_string(id) + " is both an object and a world tag, or listed twice");
   }
+  if (tags.reference_id && *tags.reference_id < 0) throw InputError("tags.reference_id: negative id");
   if (tags.reference_id && roles.count(*tags.reference_id) && std::count(tags.object_ids.begin(), tags.object_ids.end(), *tags.reference_id)) {
     throw InputError("tags.reference_id " + std::to_string(*tags.reference_id) + " is an object tag: the reference plane must be static");
   }

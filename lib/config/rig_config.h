@@ -42,8 +42,11 @@ struct CameraConfig {
   int height = 480;                 // v4l2
   std::string pixel_format = "YUYV";// v4l2: GREY | YUYV | MJPG
   std::string intrinsics;           // optional OpenCV calibration YAML (absolute path or "")
-  int64_t clock_offset_us = 0;      // this camera's clock minus the rig clock
+  int64_t clock_offset_us = 0;      // this camera's clock minus the rig clock, within +-1 day
   void Check() const;               // throws InputError
+  // Throws InputError naming the file unless `intrinsics` is "" or an existing, readable, non-empty regular
+  // file (its contents are the camera model's to read).
+  void CheckIntrinsicsFile() const;
 };
 
 struct TagsConfig {

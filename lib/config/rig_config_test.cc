@@ -1,3 +1,8 @@
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 #include "common/check.h"
@@ -68,6 +73,50 @@ TEST(RigConfig, BadInputNamesTheProblem) {
   ExpectError("camras: []", "unknown key 'camras'");
   ExpectError("{{{", "invalid YAML");
   EXPECT_THROW(LoadRigConfig("/nonexistent/rig.yaml"), InputError);
+}
+
+// Issue 14 items 1, 6, 7, 13: values that were accepted and then crashed or hung a process (quad_decimate
+// 1e308, quad_sigma 1000, period_us 1, clock_offset_us 9e18, reference_id -4) and an intrinsics file that is
+// missing, a directory or unreadable. Each is refused at start-up, naming the key.
+TEST(HostileConfig, ValuesOutsideWhatMakesSenseAreRefused) {
+  ExpectError("detector: {quad_decimate: 1e308}", "quad_decimate must be in 1..32");
+  ExpectError("detector: {quad_decimate: 1000}", "quad_decimate must be in 1..32");
+  ExpectError("detector: {quad_sigma: 1000}", "quad_sigma must be in 0..10");
+  ExpectError("reconstruct: {period_us: 1}", "period_us must be in 1000..10000000");
+  ExpectError("reconstruct: {period_us: 100000000000}", "period_us must be in");
+  ExpectError("reconstruct: {sync_tolerance_us: 9000000000000000000}", "sync_tolerance_us must be <=");
+  ExpectError("cameras: [{id: a, source: x, clock_offset_us: 9000000000000000000}]", "clock_offset_us must be within");
+  ExpectError("cameras: [{id: a, source: x, clock_offset_us: 1000000000000000}]", "clock_offset_us must be within");
+  ExpectError("cameras: [{id: a, source: x, clock_offset_us: -1000000000000000}]", "clock_offset_us must be within");
+  ExpectError("tags: {reference_id: -4}", "reference_id: negative");
+  ExpectError("cameras: [{id: a, backend: v4l2, source: /dev/video0, width: 100000}]", "<= 16384");
+  // Sane values still load.
+  EXPECT_NO_THROW(ParseRigConfig("cameras: [{id: a, source: x, clock_offset_us: -3600000000}]\n"
+                                 "reconstruct: {period_us: 1000}\ndetector: {quad_decimate: 32, quad_sigma: 10}", "/x"));
+}
+
+TEST(HostileConfig, IntrinsicsFileMustBeAReadableRegularFile) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "rigrecon_hostile_config";
+  std::filesystem::create_directories(dir);
+  const std::string yaml_prefix = "cameras: [{id: a, source: x, intrinsics: ";
+  ExpectError(yaml_prefix + "missing.yaml}]", "intrinsics file '/x/missing.yaml' does not exist");
+  try {
+    ParseRigConfig(yaml_prefix + dir.string() + "}]", "/x");
+    ADD_FAILURE() << "a directory was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is not a regular file"), std::string::npos) << e.what();
+  }
+  const std::string empty = (dir / "empty.yaml").string();
+  std::ofstream(empty).close();
+  EXPECT_THROW(ParseRigConfig(yaml_prefix + empty + "}]", "/x"), InputError);
+  const std::string good = (dir / "cam.yaml").string();
+  std::ofstream(good) << "%YAML:1.0\ncamera_matrix: []\n";
+  EXPECT_NO_THROW(ParseRigConfig(yaml_prefix + good + "}]", "/x"));
+  if (::geteuid() != 0) {  // root reads anything
+    std::filesystem::permissions(good, std::filesystem::perms::none);
+    EXPECT_THROW(ParseRigConfig(yaml_prefix + good + "}]", "/x"), InputError);
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

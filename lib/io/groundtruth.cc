@@ -1,5 +1,8 @@
 #include "io/groundtruth.h"
 
+#include <climits>
+#include <tuple>
+
 #include "common/check.h"
 #include "io/json_util.h"
 
@@ -25,7 +28,11 @@ std::vector<int> IntsFromJson(const Json& j, const std::string& what) {
   if (j.is_null()) return out;
   if (!j.is_array()) throw InputError(what + " is not an array");
   for (const auto& v : j) {
-    if (!v.is_number_integer()) throw InputError(what + ": not an integer");
+    const bool id = v.is_number_integer() && (v.is_number_unsigned() ? v.get<uint64_t>() <= INT32_MAX
+                                                                     : v.get<int64_t>() >= 0 && v.get<int64_t>() <= INT32_MAX);
+    if (!id) {
+      throw InputError(what + ": not a tag id (an integer in 0..2^31-1)");
+    }
     out.push_back(v.get<int>());
   }
   return out;
@@ -40,7 +47,7 @@ const TruthCamera* GroundTruth::FindCamera(const std::string& id) const {
   return nullptr;
 }
 
-GroundTruth ParseGroundTruth(const std::string& json_text, const std::string& what) {
+static GroundTruth ParseGroundTruthUnguarded(const std::string& json_text, const std::string& what) {
   const Json j = ParseJson(json_text, what);
   RequireFormat(j, "rigrecon.groundtruth/1", what);
   GroundTruth gt;
@@ -56,9 +63,7 @@ GroundTruth ParseGroundTruth(const std::string& json_text, const std::string& wh
     cam.model = c.value("model", std::string("perspective"));
     if (cam.model != "perspective" && cam.model != "affine") throw InputError(cw + ": model must be perspective or affine");
     if (c.contains("image_size")) {
-      const Eigen::VectorXd s = JsonToVector(c["image_size"], 2, cw + " image_size");
-      cam.width = static_cast<int>(s[0]);
-      cam.height = static_cast<int>(s[1]);
+      std::tie(cam.width, cam.height) = JsonToImageSize(c["image_size"], cw + " image_size");
     }
     if (c.contains("K") && !c["K"].is_null()) cam.K = JsonToVector(c["K"], 4, cw + " K");
     if (c.contains("T_camera_world") && !c["T_camera_world"].is_null()) {
@@ -78,7 +83,7 @@ GroundTruth ParseGroundTruth(const std::string& json_text, const std::string& wh
     if (o.contains("frames")) {
       for (const auto& f : o["frames"]) {
         TruthObjectFrame fr;
-        fr.utime = f.at("utime").get<int64_t>();
+        fr.utime = JsonToUtime(f.at("utime"), what + ": object frame");
         fr.angle = f.value("angle", 0.0);
         if (f.contains("t")) fr.t = JsonToVector(f["t"], 2, what + ": object frame t");
         if (f.contains("T_world_object")) fr.T_world_object = JsonToMatrix(f["T_world_object"], 4, 4, what + ": T_world_object");
@@ -89,11 +94,19 @@ GroundTruth ParseGroundTruth(const std::string& json_text, const std::string& wh
   if (j.contains("world")) {
     const Json& w = j["world"];
     gt.world_tag_ids = IntsFromJson(w.value("tag_ids", Json()), what + ": world.tag_ids");
-    if (w.contains("reference_tag") && !w["reference_tag"].is_null()) gt.reference_tag = w["reference_tag"].get<int>();
+    if (w.contains("reference_tag") && !w["reference_tag"].is_null()) {
+      if (!w["reference_tag"].is_number_integer() || w["reference_tag"].get<int64_t>() < 0 ||
+          w["reference_tag"].get<int64_t>() > INT32_MAX) throw InputError(what + ": world.reference_tag must be a tag id >= 0");
+      gt.reference_tag = w["reference_tag"].get<int>();
+    }
     gt.world_tag_size = w.value("tag_size", 0.0);
     gt.world_points = PointsFromJson(w.value("points", Json()), what + ": world.points");
   }
   return gt;
+}
+
+GroundTruth ParseGroundTruth(const std::string& json_text, const std::string& what) {
+  return GuardJson(what, [&] { return ParseGroundTruthUnguarded(json_text, what); });
 }
 
 GroundTruth ReadGroundTruth(const std::string& path) { return ParseGroundTruth(ReadTextFile(path), path); }
@@ -132,7 +145,7 @@ std::string GroundTruthToJson(const GroundTruth& gt) {
   w["tag_size"] = gt.world_tag_size;
   w["points"] = PointsToJson(gt.world_points);
   j["world"] = w;
-  return j.dump(1) + "\n";
+  return DumpJson(j, 1) + "\n";
 }
 
 void WriteGroundTruth(const GroundTruth& gt, const std::string& path) { WriteTextFile(path, GroundTruthToJson(gt)); }

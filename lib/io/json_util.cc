@@ -28,9 +28,43 @@ void WriteTextFile(const std::string& path, const std::string& text) {
 Json ParseJson(const std::string& text, const std::string& what) {
   try {
     return Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse_error, and out_of_range for numbers such as 1e309
     throw InputError(what + ": invalid JSON: " + e.what());
   }
+}
+
+int64_t JsonToUtime(const Json& j, const std::string& what) {
+  if (!j.is_number_integer()) throw InputError(what + ": utime must be an integer (µs)");
+  if (j.is_number_unsigned() ? j.get<uint64_t>() > static_cast<uint64_t>(kMaxUtime)
+                             : (j.get<int64_t>() < 0 || j.get<int64_t>() > kMaxUtime)) {
+    throw InputError(what + ": utime " + j.dump() + " is outside 0..2^62 µs");
+  }
+  return j.get<int64_t>();
+}
+
+std::pair<int, int> JsonToImageSize(const Json& j, const std::string& what) {
+  const Eigen::VectorXd s = JsonToVector(j, 2, what);
+  for (int i = 0; i < 2; ++i) {
+    if (!(s[i] >= 1 && s[i] <= kMaxImageSide) || s[i] != std::floor(s[i])) {
+      throw InputError(what + ": must be two integers in 1.." + std::to_string(kMaxImageSide));
+    }
+  }
+  return {static_cast<int>(s[0]), static_cast<int>(s[1])};
+}
+
+void CheckPixel(const Eigen::Vector2d& uv, int width, int height, const std::string& what) {
+  const double limit_u = width > 0 ? kImageMargin * width : kMaxPixelCoordinate;
+  const double limit_v = height > 0 ? kImageMargin * height : kMaxPixelCoordinate;
+  if (!(std::fabs(uv.x()) <= std::min(limit_u, kMaxPixelCoordinate)) ||
+      !(std::fabs(uv.y()) <= std::min(limit_v, kMaxPixelCoordinate))) {
+    std::ostringstream os;
+    os << what << ": pixel (" << uv.x() << ", " << uv.y() << ") is absurdly far outside the image";
+    throw InputError(os.str());
+  }
+}
+
+std::string DumpJson(const Json& j, int indent) {
+  return j.dump(indent, ' ', false, Json::error_handler_t::replace);
 }
 
 Eigen::VectorXd JsonToVector(const Json& j, int size, const std::string& what) {
@@ -42,6 +76,12 @@ Eigen::VectorXd JsonToVector(const Json& j, int size, const std::string& what) {
     if (!j[i].is_number()) throw InputError(what + ": element " + std::to_string(i) + " is not a number");
     v[i] = j[i].get<double>();
     if (!std::isfinite(v[i])) throw InputError(what + ": element " + std::to_string(i) + " is not finite");
+    // Finite but absurd (1e308): its square overflows in any norm, so a result would be inf or "0 error".
+    if (std::fabs(v[i]) > kMaxJsonMagnitude) {
+      std::ostringstream os;
+      os << what << ": element " << i << " is absurdly large (" << v[i] << ")";
+      throw InputError(os.str());
+    }
   }
   return v;
 }

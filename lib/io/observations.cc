@@ -1,6 +1,7 @@
 #include "io/observations.h"
 
 #include <set>
+#include <tuple>
 
 #include "common/check.h"
 #include "io/json_util.h"
@@ -14,7 +15,9 @@ const CameraInfo* Observations::FindCamera(const std::string& id) const {
   return nullptr;
 }
 
-Observations ParseObservations(const std::string& json_text, const std::string& what) {
+namespace {
+
+Observations ParseObservationsUnguarded(const std::string& json_text, const std::string& what) {
   const Json j = ParseJson(json_text, what);
   RequireFormat(j, "rigrecon.observations/1", what);
   Observations obs;
@@ -27,10 +30,7 @@ Observations ParseObservations(const std::string& json_text, const std::string& 
     if (!ids.insert(info.id).second) throw InputError(what + ": camera id '" + info.id + "' appears twice");
     const std::string cw = what + ": camera '" + info.id + "'";
     if (c.contains("image_size")) {
-      const Eigen::VectorXd s = JsonToVector(c["image_size"], 2, cw + " image_size");
-      info.width = static_cast<int>(s[0]);
-      info.height = static_cast<int>(s[1]);
-      if (info.width <= 0 || info.height <= 0) throw InputError(cw + ": image_size must be positive");
+      std::tie(info.width, info.height) = JsonToImageSize(c["image_size"], cw + " image_size");
     }
     if (c.contains("K") && !c["K"].is_null()) info.K = JsonToVector(c["K"], 4, cw + " K");
     obs.cameras.push_back(std::move(info));
@@ -42,18 +42,26 @@ Observations ParseObservations(const std::string& json_text, const std::string& 
     if (!f.is_object()) throw InputError(fw + " is not an object");
     ObservationFrame frame;
     if (!f.contains("utime") || !f["utime"].is_number_integer()) throw InputError(fw + ": missing integer \"utime\"");
-    frame.utime = f["utime"].get<int64_t>();
+    frame.utime = JsonToUtime(f["utime"], fw);
     if (!f.contains("camera") || !f["camera"].is_string()) throw InputError(fw + ": missing string \"camera\"");
     frame.camera = f["camera"].get<std::string>();
     const CameraInfo* cam = obs.FindCamera(frame.camera);
     if (cam == nullptr) throw InputError(fw + ": unknown camera '" + frame.camera + "'");
     if (!f.contains("points") || !f["points"].is_object()) throw InputError(fw + ": missing \"points\" object");
     for (const auto& [id, uv] : f["points"].items()) {
-      frame.points[id] = JsonToVector(uv, 2, fw + " point '" + id + "'");
+      const std::string pw = fw + " point '" + id + "'";
+      frame.points[id] = JsonToVector(uv, 2, pw);
+      CheckPixel(frame.points[id], cam->width, cam->height, pw);
     }
     obs.frames.push_back(std::move(frame));
   }
   return obs;
+}
+
+}  // namespace
+
+Observations ParseObservations(const std::string& json_text, const std::string& what) {
+  return GuardJson(what, [&] { return ParseObservationsUnguarded(json_text, what); });
 }
 
 Observations ReadObservations(const std::string& path) { return ParseObservations(ReadTextFile(path), path); }
@@ -78,7 +86,7 @@ std::string ObservationsToJson(const Observations& obs) {
     for (const auto& [id, uv] : f.points) fj["points"][id] = {uv.x(), uv.y()};
     j["frames"].push_back(fj);
   }
-  return j.dump(1) + "\n";
+  return DumpJson(j, 1) + "\n";
 }
 
 void WriteObservations(const Observations& obs, const std::string& path) { WriteTextFile(path, ObservationsToJson(obs)); }

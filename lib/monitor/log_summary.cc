@@ -1,8 +1,9 @@
 #include "monitor/log_summary.h"
+#include "io/json_util.h"
 
-#include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 
+#include "bus/log_reader.h"
 #include "bus/router.h"
 #include "common/check.h"
 #include "rigrecon/planar_motion_t.hpp"
@@ -12,8 +13,7 @@
 namespace rigrecon::monitor {
 
 LogSummary SummarizeLog(const std::string& path, const bus::ChannelNames& names) {
-  lcm::LogFile log(path, "r");
-  if (!log.good()) throw InputError("cannot open lcm log '" + path + "'");
+  bus::LogReader log(path);  // throws InputError; bounded, resynchronises over damage
   LogSummary s;
   bus::MessageRouter router;
   std::map<std::string, int64_t> last_seq;
@@ -54,13 +54,14 @@ LogSummary SummarizeLog(const std::string& path, const bus::ChannelNames& names)
     ++s.refplane_messages;
     if (m.status == 0) ++s.refplane_ok;
   });
-  while (const lcm::LogEvent* ev = log.readNextEvent()) {
+  bus::LogEvent ev;
+  while (log.Next(&ev)) {
     ++s.events;
-    ++s.messages_per_channel[ev->channel];
-    if (ev->datalen < 0) continue;
-    router.Dispatch(ev->data, static_cast<std::size_t>(ev->datalen), {ev->channel, ev->timestamp, static_cast<std::size_t>(ev->datalen)});
+    ++s.messages_per_channel[ev.channel];
+    router.Dispatch(ev.data.data(), ev.data.size(), {ev.channel, ev.timestamp, ev.data.size()});
   }
   s.rejected = router.counters().TotalRejected();
+  s.log = log.stats();
   return s;
 }
 
@@ -99,7 +100,9 @@ std::string LogSummaryToJson(const LogSummary& s) {
   j["planar_ok"] = s.planar_ok;
   j["refplane_messages"] = s.refplane_messages;
   j["refplane_ok"] = s.refplane_ok;
-  return j.dump(2) + "\n";
+  j["log_damage"] = {{"corrupt_regions", s.log.corrupt_regions}, {"skipped_bytes", s.log.skipped_bytes},
+                     {"truncated_tail", s.log.truncated_tail}};
+  return io::DumpJson(j, 2) + "\n";
 }
 
 }  // namespace rigrecon::monitor

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "bus/channels.h"
+#include "bus/log_reader.h"
 #include "rigrecon/capture_status_t.hpp"
 #include "rigrecon/reconstruct_status_t.hpp"
 
@@ -42,9 +43,10 @@ struct LogSummary {
     std::string missing_cameras;  // comma-separated, empty when every camera took part
   };
   std::vector<PlanarEntry> planar_timeline;
+  bus::LogReadStats log;  // damage the reader skipped over (log.Lost(): events were lost)
 };
 
-// Throws InputError if the log cannot be opened.
+// Throws InputError if the log cannot be opened. A damaged log is read past its damage (s.log says how much).
 LogSummary SummarizeLog(const std::string& path, const bus::ChannelNames& names);
 std::string LogSummaryToJson(const LogSummary& s);
 

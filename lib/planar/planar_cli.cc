@@ -67,7 +67,7 @@ int RunEvalCommand(const std::string& result_path, const std::string& truth_path
     j["num_points"] = e.num_points;
     j["num_cameras"] = e.num_cameras;
     j["rms_px"] = result.rms_px;
-    io::WriteTextFile(json_out, j.dump(1) + "\n");
+    io::WriteTextFile(json_out, io::DumpJson(j, 1) + "\n");
   }
   return 0;
 }

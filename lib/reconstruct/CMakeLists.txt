@@ -27,3 +27,8 @@ if(RIGRECON_BUILD_TESTS)
   target_link_libraries(reconstruct_make_scene PRIVATE rigrecon::build_options rigrecon::reconstruct_testing CLI11::CLI11)
   set_target_properties(reconstruct_make_scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/tests")
 endif()
+
+# Per-camera residual gating for the merge (issue 14 item 9), a separate library for the lead to wire in.
+rigrecon_add_library(reconstruct_gate SOURCES camera_gate.cc DEPS rigrecon::reconstruct rigrecon::io Eigen3::Eigen)
+rigrecon_add_test(reconstruct_camera_gate_test SOURCES camera_gate_test.cc DEPS rigrecon::reconstruct_gate)
+rigrecon_add_test(reconstruct_replay_damage_test SOURCES replay_damage_test.cc DEPS rigrecon::reconstruct_testing)

@@ -1,4 +1,5 @@
 #include "reconstruct/reconstructor.h"
+#include "io/json_util.h"
 
 #include <algorithm>
 #include <chrono>
@@ -772,7 +773,7 @@ std::string PlanarResultJson(const PlanarEstimate& e, bool zero_times) {
   j["trig_conditioning"] = e.trig_conditioning;
   j["dropped_points"] = e.dropped_points;
   j["solve_time_ms"] = zero_times ? 0.0 : e.solve_time_ms;
-  return j.dump(1) + "\n";
+  return io::DumpJson(j, 1) + "\n";
 }
 
 }  // namespace rigrecon::reconstruct

@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "bus/bus.h"
+#include "bus/log_reader.h"
 #include "common/check.h"
 #include "common/logging.h"
 #include "common/time.h"
@@ -103,8 +104,7 @@ void ReplayEvents(const std::vector<Event>& events, bus::MessageRouter* router, 
 ReplaySummary RunReplay(const config::RigConfig& rig, const ReplayOptions& options, PlanarSolver* planar,
                         RefplaneSolver* refplane, ReconstructorOptions ropt) {
   ReplaySummary summary;
-  lcm::LogFile in(options.log_path, "r");
-  if (!in.good()) throw InputError("cannot read lcm-log '" + options.log_path + "'");
+  bus::LogReader in(options.log_path);  // throws InputError; bounded, resynchronises over damage
   int64_t now = 0;
   const bus::ChannelNames names{rig.lcm.channel_prefix, rig.lcm.channel_suffix};
   CountingSink counting(&summary);
@@ -118,16 +118,16 @@ ReplaySummary RunReplay(const config::RigConfig& rig, const ReplayOptions& optio
   bus::MessageRouter router;
   Reconstructor rec(rig, ropt, planar, refplane, sink, [&now] { return now; });
   rec.Attach(&router);
-  while (const lcm::LogEvent* e = in.readNextEvent()) {
+  bus::LogEvent e;
+  while (in.Next(&e)) {
     ++summary.events;
-    now = e->timestamp;
-    if (e->datalen < 0) continue;
-    if (router.Dispatch(e->data, static_cast<std::size_t>(e->datalen),
-                        bus::ReceiveInfo{e->channel, e->timestamp, static_cast<std::size_t>(e->datalen)})) {
+    now = e.timestamp;
+    if (router.Dispatch(e.data.data(), e.data.size(), bus::ReceiveInfo{e.channel, e.timestamp, e.data.size()})) {
       ++summary.dispatched;
     }
     rec.Tick();
   }
+  summary.log = in.stats();
   rec.Finish();
   const PlanarEstimate est = rec.RigEstimate();
   summary.final_status = est.status_name;

@@ -11,6 +11,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "bus/channels.h"
+#include "bus/log_reader.h"
 #include "config/rig_config.h"
 #include "reconstruct/reconstructor.h"
 
@@ -70,6 +71,7 @@ struct ReplaySummary {
   int64_t dispatched = 0;    // delivered to a subscription (accepted or rejected)
   int64_t planar = 0, refplane = 0, status = 0;
   std::string final_status;  // RigEstimate status name
+  bus::LogReadStats log;     // damage the log reader skipped over (log.Lost(): the replay is incomplete)
 };
 
 // Reads the whole log in-process; time = each event's logged timestamp (never the wall clock). Throws

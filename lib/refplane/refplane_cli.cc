@@ -127,7 +127,7 @@ int RunEvalCommand(const EvalCommandArgs& a) {
     j["rms_px"] = r.rms_px;
     j["status"] = r.status_name();
     j["T_truth_est"] = io::MatrixToJson(e.T_truth_est);
-    io::WriteTextFile(a.json_out, j.dump(1) + "\n");
+    io::WriteTextFile(a.json_out, io::DumpJson(j, 1) + "\n");
   }
   if (!r.ok()) return 1;
   return a.max_rel > 0 && !(e.max_rel <= a.max_rel) ? 1 : 0;

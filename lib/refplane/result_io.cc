@@ -64,7 +64,7 @@ std::string RefPlaneResultToJson(const RefPlaneResult& r) {
                      {"visibility_check", r.timings.visibility_check_ms},
                      {"near_plane", r.timings.near_plane_ms},
                      {"null_space", r.timings.null_space_ms}};
-  return j.dump(1) + "\n";
+  return io::DumpJson(j, 1) + "\n";
 }
 
 void WriteRefPlaneResult(const RefPlaneResult& result, const std::string& path) {

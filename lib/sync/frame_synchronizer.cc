@@ -27,9 +27,22 @@ void SyncOptions::Check() const {
       if (cameras[i] == cameras[j]) throw InputError("sync: camera '" + cameras[i] + "' configured twice");
     }
   }
-  if (period_us <= 0) throw InputError("sync: period_us must be positive");
-  if (tolerance_us <= 0) throw InputError("sync: tolerance_us must be positive");
-  if (max_buffer_frames < 2) throw InputError("sync: max_buffer_frames must be >= 2");
+  // Bounds (SECURITY.md "Configuration"): a grid finer than any camera's frame rate only multiplies the work
+  // (period 1 µs emitted 33 333 grid times per frame), and offsets/tolerances beyond these are no clock.
+  if (period_us < kMinPeriodUs || period_us > kMaxPeriodUs) {
+    throw InputError("sync: period_us must be in " + std::to_string(kMinPeriodUs) + ".." + std::to_string(kMaxPeriodUs));
+  }
+  if (tolerance_us <= 0 || tolerance_us > kMaxPeriodUs) {
+    throw InputError("sync: tolerance_us must be in 1.." + std::to_string(kMaxPeriodUs));
+  }
+  if (max_delay_us > kMaxPeriodUs) throw InputError("sync: max_delay_us must be <= " + std::to_string(kMaxPeriodUs));
+  for (const auto& [id, offset] : clock_offset_us) {
+    if (offset < -kMaxClockOffsetUs || offset > kMaxClockOffsetUs) {
+      throw InputError("sync: clock_offset_us of '" + id + "' must be within +-" + std::to_string(kMaxClockOffsetUs) +
+                       " us (one day)");
+    }
+  }
+  if (max_buffer_frames < 2 || max_buffer_frames > 100000) throw InputError("sync: max_buffer_frames must be in 2..100000");
 }
 
 FrameSynchronizer::FrameSynchronizer(SyncOptions options) : options_(std::move(options)) {
@@ -63,6 +76,11 @@ FrameSynchronizer::AddResult FrameSynchronizer::Add(const std::string& camera, i
   const int index = CameraIndex(camera);
   if (index < 0) return AddResult::kUnknownCamera;
   Camera& cam = cams_[static_cast<std::size_t>(index)];
+  // Times beyond +-2^62 µs (146 000 years) are no exposure time; refusing them keeps every sum below in range.
+  if (camera_utime > SyncOptions::kMaxUtime || camera_utime < -SyncOptions::kMaxUtime) {
+    ++cam.stats.too_late;
+    return AddResult::kTooLate;
+  }
   const int64_t utime = camera_utime - cam.offset_us;
   if (!started_ || (emitted_ == 0 && skipped_empty_ == 0 && GridCeil(utime) < next_t_)) {
     // Until the first grid time is emitted, the grid starts at the earliest frame seen (independent of the
@@ -193,6 +211,10 @@ std::vector<SyncedFrame> FrameSynchronizer::Run(bool flushing) {
       }
       if (earliest != std::numeric_limits<int64_t>::max()) {
         next_t_ = std::max(next_t_, GridCeil(earliest - options_.tolerance_us));
+      } else {
+        // No buffered frame after t although a newer one was seen (it was evicted): nothing can be emitted
+        // before the newest time, so jump there instead of stepping one period at a time across the gap.
+        next_t_ = std::max(next_t_, GridCeil(newest_any_ - options_.tolerance_us));
       }
     }
     Prune();

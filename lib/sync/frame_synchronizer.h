@@ -44,6 +44,10 @@ std::string PointId(int tag_id, int k);
 PointMap PointsOfFrame(const tag_frame_t& frame);
 
 struct SyncOptions {
+  static constexpr int64_t kMinPeriodUs = 1000;                   // 1 kHz: faster than any camera of a rig
+  static constexpr int64_t kMaxPeriodUs = 10'000'000;             // 10 s (also the cap of the tolerance)
+  static constexpr int64_t kMaxClockOffsetUs = 86'400'000'000;    // one day
+  static constexpr int64_t kMaxUtime = int64_t{1} << 62;          // frames beyond are refused (kTooLate)
   std::vector<std::string> cameras;            // output order; frames of other cameras are refused
   std::map<std::string, int64_t> clock_offset_us;  // µs, camera clock minus rig clock (missing = 0)
   int64_t period_us = 33333;                   // µs, reference grid spacing (> 0)

@@ -272,7 +272,7 @@ RenderSummary WriteRig(const SynthOptions& options, const std::string& out_dir, 
     io::WriteTextFile((fs::path(out_dir) / c.id / "timestamps.txt").string(), ts.str());
     WriteCalibrationYaml(c, (fs::path(out_dir) / (c.id + ".yaml")).string());
   }
-  io::WriteTextFile((fs::path(out_dir) / "synth_info.json").string(), info.dump(2) + "\n");
+  io::WriteTextFile((fs::path(out_dir) / "synth_info.json").string(), io::DumpJson(info, 2) + "\n");
   summary.scene_seconds = Seconds(t_start);
   if (!images) {
     summary.total_seconds = Seconds(t_start);

@@ -51,6 +51,11 @@ int main(int argc, char** argv) {
       rigrecon::GetLogger("reconstruct")
           ->info("replayed {} events: {} planar, {} refplane, {} status messages; final estimate {}", s.events, s.planar,
                  s.refplane, s.status, s.final_status);
+      if (s.log.Lost()) {
+        // Events were lost: the result covers only what could be read, so the replay is not a success.
+        rigrecon::GetLogger("reconstruct")->error("{}: {}", replay, s.log.Describe());
+        return 1;
+      }
       return require_ok && s.final_status != "OK" ? 1 : 0;
     }
     rigrecon::reconstruct::LiveOptions lo;

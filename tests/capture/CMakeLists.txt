@@ -15,3 +15,8 @@ rigrecon_add_test(capture_cli_test SOURCES capture_cli_test.cc DEPS rigrecon_cap
 if(TARGET capture_cli_test)
   add_dependencies(capture_cli_test rigrecon-capture)
 endif()
+
+# Issue 14: hostile images and detector settings (items 1, 2, 3, 12).
+find_package(ZLIB REQUIRED)
+rigrecon_add_test(capture_hostile_image_test SOURCES hostile_image_test.cc
+  DEPS rigrecon::capture rigrecon_capture_test_support ZLIB::ZLIB)

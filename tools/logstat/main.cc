@@ -1,6 +1,8 @@
 // rigrecon-logstat: summary of a rig's lcm-log (frames and gaps per camera, last capture and reconstruction
 // status, solver outcomes) as JSON on stdout or into a file.
 //   rigrecon-logstat LOG [--json OUT.json] [--channel-prefix P] [--channel-suffix S]
+// Exit 0; 1 when the log is damaged (the summary covers the valid events; "log_damage" says what was skipped);
+// 2 when it cannot be read.
 #include <cstdio>
 
 #include <CLI/CLI.hpp>
@@ -19,9 +21,15 @@ int main(int argc, char** argv) {
   app.add_option("--channel-suffix", names.suffix, "channel suffix of the rig");
   CLI11_PARSE(app, argc, argv);
   try {
-    const std::string text = rigrecon::monitor::LogSummaryToJson(rigrecon::monitor::SummarizeLog(log, names));
+    const rigrecon::monitor::LogSummary summary = rigrecon::monitor::SummarizeLog(log, names);
+    const std::string text = rigrecon::monitor::LogSummaryToJson(summary);
     if (json_out.empty()) std::fputs(text.c_str(), stdout);
     else rigrecon::io::WriteTextFile(json_out, text);
+    if (summary.log.Lost()) {
+      // The summary covers what could be read; exit 1 says that some of the log could not.
+      std::fprintf(stderr, "rigrecon-logstat: %s: %s\n", log.c_str(), summary.log.Describe().c_str());
+      return 1;
+    }
   } catch (const rigrecon::InputError& e) {
     std::fprintf(stderr, "rigrecon-logstat: error: %s\n", e.what());
     return 2;

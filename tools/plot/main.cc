@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
                             {"trajectory_scale", stats.trajectory_scale}, {"mirrored", stats.mirrored},
                             {"frames_compared", stats.frames_compared},
                             {"camera_direction_error_deg", stats.camera_direction_error_deg}};
-        rigrecon::io::WriteTextFile(stats_json, j.dump(2) + "\n");
+        rigrecon::io::WriteTextFile(stats_json, rigrecon::io::DumpJson(j, 2) + "\n");
       }
       std::printf("wrote %s (%d frames compared, trajectory RMS %.4g, scale %.4g%s)\n", out.c_str(),
                   stats.frames_compared, stats.trajectory_rms, stats.trajectory_scale, stats.mirrored ? ", mirrored" : "");

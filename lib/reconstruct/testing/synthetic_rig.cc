@@ -1,5 +1,7 @@
 #include "reconstruct/testing/synthetic_rig.h"
 
+#include "bus/log_reader.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -256,17 +258,10 @@ void WriteLog(const std::string& path, const std::vector<LogEvent>& events) {
 }
 
 std::vector<LogEvent> ReadLog(const std::string& path) {
-  lcm::LogFile log(path, "r");
-  if (!log.good()) throw std::runtime_error("cannot read log " + path);
+  bus::LogReader log(path);  // the one bounded reader (bus/log_reader.h)
   std::vector<LogEvent> out;
-  while (const lcm::LogEvent* e = log.readNextEvent()) {
-    LogEvent x;
-    x.timestamp = e->timestamp;
-    x.channel = e->channel;
-    const auto* d = static_cast<const uint8_t*>(e->data);
-    x.data.assign(d, d + e->datalen);
-    out.push_back(std::move(x));
-  }
+  bus::LogEvent e;
+  while (log.Next(&e)) out.push_back({e.timestamp, e.channel, e.data});
   return out;
 }
 

@@ -1,0 +1,49 @@
+// Per-camera residual gating for the merge into the rig estimate (issue 14 item 9; SECURITY.md "Live
+// results"). A camera whose reprojection residual in a window jumps far above its own recent level (forged or
+// duplicated detections, a bumped camera) must not pull the accumulated rig estimate: the window is merged
+// without that camera (or not at all when too few cameras remain), and the camera is readmitted as soon as its
+// residuals are back at their level.
+//
+// Wiring (continuity / reconstructor): after a window solve, r = PerCameraRmsPx(estimate, window_obs);
+// gated = gate.Judge(r); merge only the cameras not in `gated` (MergeIntoRig on a copy of the aligned
+// estimate with those cameras removed); count gated cameras in the status (e.g. reject reason
+// "camera_residual_jump").
+#pragma once
+
+#include <deque>
+#include <map>
+#include <set>
+#include <string>
+
+#include "io/observations.h"
+#include "reconstruct/solvers.h"
+
+namespace rigrecon::reconstruct {
+
+// RMS (px) over every observed point of each camera: x = P (R(axis, angle_f) s + plane_basis t_f, 1), the
+// motion model of PlanarEstimate (docs/math.md §A.0). Points the estimate does not know are skipped; a camera
+// without any point is absent from the result.
+std::map<std::string, double> PerCameraRmsPx(const PlanarEstimate& estimate, const io::Observations& obs);
+
+class CameraResidualGate {
+ public:
+  struct Options {
+    double jump_factor = 2.5;  // gated when rms > jump_factor * (median of its recent accepted rms) ...
+    double floor_px = 2.0;     // ... and rms > floor_px (noise-level windows are never gated)
+    std::size_t history = 20;  // accepted windows remembered per camera
+  };
+  CameraResidualGate() = default;
+  explicit CameraResidualGate(Options options) : options_(options) {}
+
+  // The cameras of this window to leave out of the merge; the others' rms join their history. A non-finite
+  // rms is always gated.
+  std::set<std::string> Judge(const std::map<std::string, double>& rms_px);
+  int64_t gated() const { return gated_; }
+
+ private:
+  Options options_;
+  std::map<std::string, std::deque<double>> recent_;
+  int64_t gated_ = 0;
+};
+
+}  // namespace rigrecon::reconstruct

@@ -38,7 +38,7 @@ TagDetector::~TagDetector() {
 std::vector<TagDetection> TagDetector::Detect(const cv::Mat& gray) {
   RIGRECON_CHECK(gray.type() == CV_8UC1) << "TagDetector::Detect needs CV_8UC1, got type " << gray.type();
   std::vector<TagDetection> out;
-  if (gray.empty()) return out;
+  if (gray.empty() || !options_.CheckImageSize(gray.cols, gray.rows).empty()) return out;
   image_u8_t image{.width = gray.cols, .height = gray.rows, .stride = static_cast<int32_t>(gray.step[0]),
                    .buf = const_cast<uint8_t*>(gray.ptr<uint8_t>())};
   zarray_t* detections = apriltag_detector_detect(impl_->detector, &image);

@@ -33,7 +33,8 @@ class TagDetector {
   TagDetector& operator=(const TagDetector&) = delete;
 
   // Detects tags in an 8-bit single-channel image (CV_8UC1, any stride; not copied). The filters of the options
-  // are applied; the order is libapriltag's.
+  // are applied; the order is libapriltag's. An image options().CheckImageSize() refuses gives no detections
+  // (callers drop such frames with that reason).
   std::vector<TagDetection> Detect(const cv::Mat& gray);
   const DetectorOptions& options() const { return options_; }
 

@@ -17,6 +17,16 @@ struct DetectorConfig {
   int max_hamming = 2;              // 0..3: detections with more corrected bits are dropped (2 = libapriltag's default)
   double min_decision_margin = 0.0; // >= 0: detections with a lower decision margin are dropped
   void Check() const;               // throws InputError naming the bad parameter
+
+  // libapriltag has no guards of its own (SECURITY.md): tiny images crash its thresholding, a blur kernel wider
+  // than the image corrupts the heap. These are the ranges the options and images are held to.
+  static constexpr double kMaxQuadDecimate = 32.0;
+  static constexpr double kMaxQuadSigma = 10.0;   // kernel 4 sigma + 1 = 41 px
+  static constexpr int kMinDecimatedSide = 16;    // px, after decimation
+
+  // "" when libapriltag can take a width x height image with these options, else why not (the frame is then
+  // dropped with that reason). Decimation as libapriltag does it: 1.5 -> 2/3 size, else 1 + (n - 1) / floor(f).
+  std::string CheckImageSize(int width, int height) const;
 };
 
 }  // namespace rigrecon::config

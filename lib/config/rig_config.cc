@@ -161,10 +161,14 @@ void DetectorConfig::Check() const {
     for (const auto& n : tagfamily::Names()) known += (known.empty() ? "" : ", ") + n;
     throw InputError("detector.family: unknown tag family '" + family + "' (known: " + known + ")");
   }
-  if (!std::isfinite(quad_decimate) || quad_decimate < 1.0) {
-    throw InputError("detector.quad_decimate must be >= 1 (got " + std::to_string(quad_decimate) + ")");
+  // Upper bounds: what libapriltag can take (detector_config.h, SECURITY.md).
+  if (!(quad_decimate >= 1.0 && quad_decimate <= kMaxQuadDecimate)) {
+    throw InputError("detector.quad_decimate must be in 1..32 (got " + std::to_string(quad_decimate) + ")");
   }
   if (!std::isfinite(quad_sigma)) throw InputError("detector.quad_sigma must be finite");
+  if (!(std::fabs(quad_sigma) <= kMaxQuadSigma)) {
+    throw InputError("detector.quad_sigma must be in -10..10 px (got " + std::to_string(quad_sigma) + ")");
+  }
   if (nthreads < 1 || nthreads > 64) {
     throw InputError("detector.nthreads must be in 1..64 (got " + std::to_string(nthreads) + ")");
   }
@@ -177,6 +181,25 @@ void DetectorConfig::Check() const {
   if (!std::isfinite(min_decision_margin) || min_decision_margin < 0.0) {
     throw InputError("detector.min_decision_margin must be >= 0");
   }
+}
+
+std::string DetectorConfig::CheckImageSize(int width, int height) const {
+  const auto decimated = [this](int n) {
+    if (quad_decimate <= 1.0) return n;
+    if (quad_decimate == 1.5) return n / 3 * 2;
+    return 1 + (n - 1) / static_cast<int>(quad_decimate);
+  };
+  const int w = width > 0 ? decimated(width) : 0;
+  const int h = height > 0 ? decimated(height) : 0;
+  // The blur kernel (apriltag.c: ksz = 4 |sigma|, made odd) must fit inside the decimated image.
+  int ksz = static_cast<int>(4 * std::fabs(quad_sigma));
+  if ((ksz & 1) == 0) ++ksz;
+  const int min_side = std::max(kMinDecimatedSide, ksz + 1);
+  if (w >= min_side && h >= min_side) return "";
+  std::ostringstream os;
+  os << "image " << width << "x" << height << " is too small for the detector (" << w << "x" << h
+     << " px after quad_decimate " << quad_decimate << ", need >= " << min_side << " px each way)";
+  return os.str();
 }
 
 void CameraConfig::Check() const {
@@ -194,8 +217,28 @@ void CameraConfig::Check() const {
   if (!(fps > 0 && fps <= 1000)) throw InputError(w + ": fps must be in (0, 1000]");
   if (rate != "realtime" && rate != "max") throw InputError(w + ": rate must be realtime or max");
   if (width <= 0 || height <= 0) throw InputError(w + ": width and height must be positive");
+  if (width > 16384 || height > 16384) throw InputError(w + ": width and height must be <= 16384");
+  // Camera clock minus rig clock: clocks a day apart are not one rig (an absurd offset made the synchroniser
+  // walk its grid across the difference, SECURITY.md).
+  if (clock_offset_us < -86'400'000'000 || clock_offset_us > 86'400'000'000) {
+    throw InputError(w + ": clock_offset_us must be within +-86400000000 (one day)");
+  }
+  CheckIntrinsicsFile();
   if (pixel_format != "GREY" && pixel_format != "YUYV" && pixel_format != "MJPG" && pixel_format != "MJPEG") {
     throw InputError(w + ": pixel_format must be GREY, YUYV or MJPG");
+  }
+}
+
+void CameraConfig::CheckIntrinsicsFile() const {
+  if (intrinsics.empty()) return;
+  const std::string w = "camera '" + id + "': intrinsics file '" + intrinsics + "'";
+  std::error_code ec;
+  const fs::file_status st = fs::status(intrinsics, ec);
+  if (ec || !fs::exists(st)) throw InputError(w + " does not exist");
+  if (!fs::is_regular_file(st)) throw InputError(w + " is not a regular file");
+  std::ifstream in(intrinsics);
+  if (!in || in.peek() == std::ifstream::traits_type::eof()) {
+    throw InputError(w + (in ? " is empty" : " cannot be read"));
   }
 }
 
@@ -204,6 +247,12 @@ void ReconstructConfig::Check() const {
   if (step < 1) throw InputError("reconstruct.step must be >= 1");
   if (period_us <= 0) throw InputError("reconstruct.period_us must be positive");
   if (sync_tolerance_us <= 0) throw InputError("reconstruct.sync_tolerance_us must be positive");
+  // Upper and lower bounds of what a rig can mean (SECURITY.md "Configuration"): 1 kHz .. 0.1 Hz.
+  if (period_us < 1000 || period_us > 10'000'000) throw InputError("reconstruct.period_us must be in 1000..10000000");
+  if (sync_tolerance_us > 10'000'000) throw InputError("reconstruct.sync_tolerance_us must be <= 10000000");
+  if (window > 10000) throw InputError("reconstruct.window must be <= 10000");
+  if (keyframe_history > 100000) throw InputError("reconstruct.keyframe_history must be <= 100000");
+  if (max_buffer_frames > 100000) throw InputError("reconstruct.max_buffer_frames must be <= 100000");
   if (keyframe_history < window) throw InputError("reconstruct.keyframe_history must be >= window");
   if (max_buffer_frames < 4) throw InputError("reconstruct.max_buffer_frames must be >= 4");
   CheckService();
@@ -279,6 +328,7 @@ void RigConfig::Check() const {
     if (id < 0) throw InputError("tags.world_ids: negative id");
     if (!roles.insert(id).second) throw InputError("tags: id " + std::to_string(id) + " is both an object and a world tag, or listed twice");
   }
+  if (tags.reference_id && *tags.reference_id < 0) throw InputError("tags.reference_id: negative id");
   if (tags.reference_id && roles.count(*tags.reference_id) && std::count(tags.object_ids.begin(), tags.object_ids.end(), *tags.reference_id)) {
     throw InputError("tags.reference_id " + std::to_string(*tags.reference_id) + " is an object tag: the reference plane must be static");
   }

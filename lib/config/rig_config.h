@@ -37,8 +37,11 @@ struct CameraConfig {
                                     // one camera of a camchain
   std::optional<camera::CameraModel> model;  // read from `intrinsics` when the config is loaded (rigrecon's
                                              // pixel convention); nullopt without intrinsics
-  int64_t clock_offset_us = 0;      // this camera's clock minus the rig clock
+  int64_t clock_offset_us = 0;      // this camera's clock minus the rig clock, within +-1 day
   void Check() const;               // throws InputError
+  // Throws InputError naming the file unless `intrinsics` is "" or an existing, readable, non-empty regular
+  // file (its contents are the camera model's to read).
+  void CheckIntrinsicsFile() const;
 };
 
 struct TagsConfig {

@@ -37,7 +37,7 @@ int RunSolveCommand(io::Observations obs, const std::string& out, bool refine, d
       j["message"] = ts.message;
       j["frames"] = io::Json::array();
       j["cameras"] = io::Json::array();
-      io::WriteTextFile(out, j.dump(1) + "\n");
+      io::WriteTextFile(out, io::DumpJson(j, 1) + "\n");
       std::fprintf(stderr, "rigrecon-solve planar: %s: %s\n", timesync::StatusName(ts.status), ts.message.c_str());
       return 1;
     }
@@ -96,7 +96,7 @@ int RunEvalCommand(const std::string& result_path, const std::string& truth_path
     j["num_points"] = e.num_points;
     j["num_cameras"] = e.num_cameras;
     j["rms_px"] = result.rms_px;
-    io::WriteTextFile(json_out, j.dump(1) + "\n");
+    io::WriteTextFile(json_out, io::DumpJson(j, 1) + "\n");
   }
   return 0;
 }

@@ -1,4 +1,5 @@
 #include "reconstruct/reconstructor.h"
+#include "io/json_util.h"
 
 #include <algorithm>
 #include <chrono>

@@ -237,7 +237,7 @@ std::string ViewState::SnapshotJson() const {
   Json msgs = Json::array();
   for (const Msg& m : messages_) msgs.push_back({{"utime", m.utime}, {"source", m.source}, {"text", m.text}});
   j["messages"] = std::move(msgs);
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);  // bus strings need not be UTF-8
 }
 
 }  // namespace rigrecon::view

@@ -13,3 +13,7 @@ rigrecon_add_test(capture_daemon_test SOURCES capture_daemon_test.cc
   DEPS rigrecon::capture rigrecon_capture_test_support)
 rigrecon_add_test(capture_cli_test SOURCES capture_cli_test.cc DEPS rigrecon_capture_test_support)
 add_dependencies(capture_cli_test rigrecon-capture)
+# Issue 14: hostile images and detector settings (items 1, 2, 3, 12).
+find_package(ZLIB REQUIRED)
+rigrecon_add_test(capture_hostile_image_test SOURCES hostile_image_test.cc
+  DEPS rigrecon::capture rigrecon_capture_test_support ZLIB::ZLIB)

@@ -1,11 +1,13 @@
 # Planar-motion solver (Angst & Pollefeys, ECCV 2010; docs/math.md §A), its scene generator, scoring and refinement.
 rigrecon_add_library(planar
-  SOURCES planar_solver.cc planar_pipeline.cc planar_scene.cc planar_alignment.cc planar_refinement.cc
+  SOURCES planar_solver.cc planar_solver_steps.cc planar_pipeline.cc planar_scene.cc planar_alignment.cc planar_refinement.cc
           planar_result_io.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg Ceres::ceres)
 
 rigrecon_add_test(planar_solver_test SOURCES planar_solver_test.cc DEPS rigrecon::planar)
+rigrecon_add_test(planar_solver_steps_test SOURCES planar_solver_steps_test.cc DEPS rigrecon::planar)
+rigrecon_add_test(planar_pipeline_test SOURCES planar_pipeline_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_degenerate_test SOURCES planar_degenerate_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_refinement_test SOURCES planar_refinement_test.cc DEPS rigrecon::planar Ceres::ceres)
 

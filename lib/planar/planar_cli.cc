@@ -11,19 +11,19 @@
 namespace rigrecon::planar {
 
 int RunSolveCommand(const std::string& in, const std::string& out, bool refine, double noise_sigma, bool use_up) {
-  const io::Observations obs = io::ReadObservations(in);
-  std::vector<std::string> dropped, detail;
-  const PlanarMotionProblem problem = BuildPlanarProblemOrThrow(obs, &dropped, &detail);
-  for (const auto& d : detail) std::fprintf(stderr, "rigrecon-solve planar: dropped %s (missing from a frame)\n", d.c_str());
+  const PlanarProblemBuild build = BuildPlanarProblem(io::ReadObservations(in));
+  if (!build.ok) throw InputError(build.message);
+  for (const auto& d : build.dropped_detail)
+    std::fprintf(stderr, "rigrecon-solve planar: dropped %s (missing from a frame)\n", d.c_str());
   PlanarPipelineOptions options;
   options.motion.pixel_noise_sigma = noise_sigma;
   options.motion.resolve_axis_sign = use_up;
   options.refine = refine;
   options.Check();
-  PlanarResult result = SolvePlanarWindow(problem, options);
+  PlanarResult result = SolvePlanarWindow(build.problem, options);
+  AttachProblemBuild(build, &result);
   if (result.refinement && !result.refinement->success)
     std::fprintf(stderr, "rigrecon-solve planar: refinement failed: %s\n", result.refinement->message.c_str());
-  result.dropped_points = dropped;
   WritePlanarResult(result, out);
   std::printf("planar: status %s, F=%d K=%d N=%d, RMS %.4g px (closed form %.4g px), trig s14/s1 %.3g, %.3f ms%s%s\n",
               StatusName(result.status), result.closed_form.num_frames, result.closed_form.num_cameras,

@@ -60,8 +60,10 @@ TEST(PlanarResultIo, BuildProblemMatchesFramesAndDropsMissingPoints) {
   io::ObservationFrame extra = obs.frames[0];
   extra.utime = 999;
   obs.frames.push_back(extra);
-  std::vector<std::string> dropped;
-  const PlanarMotionProblem p = BuildPlanarProblemOrThrow(obs, &dropped);
+  const PlanarProblemBuild build = BuildPlanarProblem(obs);
+  ASSERT_TRUE(build.ok) << build.message;
+  const PlanarMotionProblem& p = build.problem;
+  const std::vector<std::string>& dropped = build.dropped;
   EXPECT_EQ(p.utimes.size(), 20u);
   EXPECT_TRUE(std::is_sorted(p.utimes.begin(), p.utimes.end()));
   ASSERT_EQ(dropped.size(), 1u);
@@ -69,16 +71,14 @@ TEST(PlanarResultIo, BuildProblemMatchesFramesAndDropsMissingPoints) {
   int total = 0;
   for (const auto& c : p.cameras) total += static_cast<int>(c.point_ids.size());
   EXPECT_EQ(total, 5);
-  const PlanarProblemBuild counts = BuildPlanarProblem(obs);
-  ASSERT_TRUE(counts.ok) << counts.message;
+  const PlanarProblemBuild& counts = build;
   EXPECT_EQ(counts.num_frames_given, 21);  // 20 + the extra utime only one camera has
   EXPECT_EQ(counts.num_frames_used, 20);
   EXPECT_EQ(counts.num_points_given, 6);
   EXPECT_EQ(counts.num_points_used, 5);
   EXPECT_EQ(counts.dropped_detail.size(), 1u);
   obs.frames.push_back(obs.frames[1]);  // duplicate (camera, utime)
-  EXPECT_THROW(BuildPlanarProblemOrThrow(obs, &dropped), InputError);
-  const PlanarProblemBuild b = BuildPlanarProblem(obs);  // the real-time version: a value, not an exception
+  const PlanarProblemBuild b = BuildPlanarProblem(obs);  // never throws (real-time path): a value
   EXPECT_FALSE(b.ok);
   EXPECT_NE(b.message.find("two frames"), std::string::npos) << b.message;
 }

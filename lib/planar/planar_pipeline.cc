@@ -72,7 +72,11 @@ std::vector<std::string> PlanarResult::AmbiguityStrings() const {
 std::string PlanarResult::BriefReport() const {
   std::ostringstream os;
   os << "planar: " << StatusName(status) << ", F=" << closed_form.num_frames << " K=" << closed_form.num_cameras
-     << " N=" << closed_form.num_points << ", RMS " << rms_px << " px (closed form " << rms_closed_form_px
+     << " N=" << closed_form.num_points;
+  if (num_points_given > 0)
+    os << " (observations: " << num_points_used << " of " << num_points_given << " points, " << num_frames_used
+       << " of " << num_frames_given << " frames used)";
+  os << ", RMS " << rms_px << " px (closed form " << rms_closed_form_px
      << " px)";
   if (refined_from == PlanarRefinedFrom::kWarmStart) os << ", refined from the warm start";
   if (refined_from == PlanarRefinedFrom::kClosedForm) os << ", refined";
@@ -225,13 +229,12 @@ PlanarProblemBuild BuildPlanarProblem(const io::Observations& obs) {
   return b;
 }
 
-PlanarMotionProblem BuildPlanarProblemOrThrow(const io::Observations& obs, std::vector<std::string>* dropped,
-                                              std::vector<std::string>* dropped_detail) {
-  PlanarProblemBuild b = BuildPlanarProblem(obs);
-  if (!b.ok) throw InputError(b.message);
-  if (dropped != nullptr) *dropped = b.dropped;
-  if (dropped_detail != nullptr) *dropped_detail = b.dropped_detail;
-  return std::move(b.problem);
+void AttachProblemBuild(const PlanarProblemBuild& build, PlanarResult* result) {
+  result->dropped_points = build.dropped;
+  result->num_frames_given = build.num_frames_given;
+  result->num_frames_used = build.num_frames_used;
+  result->num_points_given = build.num_points_given;
+  result->num_points_used = build.num_points_used;
 }
 
 bool WarmStartSolution(const PlanarMotionProblem& problem, const PlanarMotionSolution& initial,

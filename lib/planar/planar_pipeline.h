@@ -75,7 +75,10 @@ struct PlanarResult {
   std::vector<std::string> dropped_points; // ids dropped by BuildPlanarProblem (sorted, unique)
   double solve_time_ms = 0.0;              // wall clock: closed form + refinements
 
-  // Diagnostics of the steps (not in the JSON).
+  // Diagnostics (not in the JSON). Counts of the observations given and used (after BuildPlanarProblem dropped
+  // frames not every camera has and points missing from a frame): see AttachProblemBuild.
+  int num_frames_given = 0, num_frames_used = 0;
+  int num_points_given = 0, num_points_used = 0;  // (camera, point) pairs
   PlanarMotionSummary closed_form;
   std::optional<PlanarRefineSummary> refinement;  // of the published refinement, or of the last one tried
   PlanarRefinedFrom refined_from = PlanarRefinedFrom::kNotRefined;
@@ -106,10 +109,8 @@ struct PlanarProblemBuild {
   int num_points_given = 0, num_points_used = 0;  // (camera, point) pairs
 };
 PlanarProblemBuild BuildPlanarProblem(const io::Observations& obs);  // never throws
-// The batch tools' version: throws rigrecon::InputError with the message instead of returning !ok.
-PlanarMotionProblem BuildPlanarProblemOrThrow(const io::Observations& obs, std::vector<std::string>* dropped,
-                                              std::vector<std::string>* dropped_detail = nullptr);
-
+// Observations -> problem -> result: the build's dropped points and given/used counts into the result.
+void AttachProblemBuild(const PlanarProblemBuild& build, PlanarResult* result);
 // The warm start in the problem's layout: every camera must be in `initial` and every frame must have a pose;
 // points `initial` lacks are triangulated from the window with its camera and the frames' poses
 // (x_f = C (R(alpha_f) s + (t_f, 0)) + b is linear in s: 2F equations, 3 unknowns). False when incomplete.

@@ -9,7 +9,7 @@
 // Output frame: axis a = e3, plane basis V = [e1 e2] (right-handed), so T_world_object(f) =
 // [R(e3, alpha_f), (t_f, 0); 0 1]. Object frame = world frame at the gauge below.
 //
-// Pipeline (each step cites docs/math.md and the paper):
+// Pipeline (each step is a function of planar_solver_steps.h, cites docs/math.md and the paper):
 //   A.1  W = [W^1 .. W^K] (F x 2 sum N_k, column 2n+r of W^k = image row r of point n), pixels normalised per
 //        camera (centroid) with one global scale (so pixel noise stays equally weighted); rank-5 subspace by
 //        subspace iteration (or a full SVD, option); with 4 columns the rank-4 + ones variant (§5.1).
@@ -32,6 +32,7 @@
 //     6N rows; the equations are those of A.8, only row 1 enters as row1 - row2.
 //   * Degeneracy is judged against the noise level (MATH C.5): see PlanarMotionStatus.
 //
+// One window end to end (closed form -> refinement -> acceptance, observations -> problem): planar_pipeline.h.
 // Real-time use: SolvePlanarMotion never throws for any data (only Options::Check() throws, for bad options);
 // it allocates its working matrices per call (a few dozen, sized by the problem).
 #pragma once

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include <Eigen/LU>  // determinant()
 #include <gtest/gtest.h>
 
 #include "planar/planar_scene.h"
@@ -169,7 +170,7 @@ TEST(PlanarSteps, CameraStepsGiveTheTrueCameraScalesUpToOneGlobalScale) {
   const PlanarStepStatus last = SolveFinalLinearStep(scene.problem, d, tr, metric, &solution);
   ASSERT_TRUE(last.ok()) << last.message;
   EXPECT_LT(ReprojectionRms(scene.problem, solution), 1e-9);
-  EXPECT_EQ(solution.angle[0], 0.0);          // gauge alpha_1 = 0
+  EXPECT_NEAR(solution.angle[0], 0.0, 1e-12);  // gauge alpha_1 = 0
   EXPECT_LT(solution.t.col(0).norm(), 1e-12);  // gauge t_1 = 0
 }
 

@@ -21,10 +21,10 @@ namespace {
 class AngstPollefeysSolver : public PlanarSolver {
  public:
   planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) override {
-    planar::PlanarProblemBuild build = planar::BuildPlanarProblem(obs);
+    const planar::PlanarProblemBuild build = planar::BuildPlanarProblem(obs);
     if (!build.ok) return planar::FailedPlanarResult(planar::PlanarMotionStatus::kNoObservations, build.message);
     planar::PlanarResult r = planar::SolvePlanarWindow(build.problem, options);
-    r.dropped_points = std::move(build.dropped);
+    planar::AttachProblemBuild(build, &r);
     return r;
   }
 };

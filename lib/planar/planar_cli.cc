@@ -44,18 +44,19 @@ int RunSolveCommand(io::Observations obs, const std::string& out, bool refine, d
     for (const auto& c : ts.cameras) clock_offsets[c.id] = {c.offset_us, c.std_us};
     obs = std::move(synchronised);
   }
-  std::vector<std::string> dropped, detail;
-  const PlanarMotionProblem problem = BuildPlanarProblemOrThrow(obs, &dropped, &detail);
-  for (const auto& d : detail) std::fprintf(stderr, "rigrecon-solve planar: dropped %s (missing from a frame)\n", d.c_str());
+  const PlanarProblemBuild build = BuildPlanarProblem(obs);
+  if (!build.ok) throw InputError(build.message);
+  for (const auto& d : build.dropped_detail)
+    std::fprintf(stderr, "rigrecon-solve planar: dropped %s (missing from a frame)\n", d.c_str());
   PlanarPipelineOptions options;
   options.motion.pixel_noise_sigma = noise_sigma;
   options.motion.resolve_axis_sign = use_up;
   options.refine = refine;
   options.Check();
-  PlanarResult result = SolvePlanarWindow(problem, options);
+  PlanarResult result = SolvePlanarWindow(build.problem, options);
+  AttachProblemBuild(build, &result);
   if (result.refinement && !result.refinement->success)
     std::fprintf(stderr, "rigrecon-solve planar: refinement failed: %s\n", result.refinement->message.c_str());
-  result.dropped_points = dropped;
   result.clock_offsets = clock_offsets;
   WritePlanarResult(result, out);
   std::printf("planar: status %s, F=%d K=%d N=%d, RMS %.4g px (closed form %.4g px), trig s14/s1 %.3g, %.3f ms%s%s\n",

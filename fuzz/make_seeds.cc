@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
 
   io::Observations obs;
   obs.cameras.push_back({"cam0", 640, 480, Eigen::Vector4d(500, 500, 320, 240)});
-  obs.cameras.push_back({"cam1", 1280, 720, std::nullopt});
+  obs.cameras.push_back({"cam1", 1280, 720, std::nullopt, {}});
   obs.frames.push_back({10, "cam0", {{"1:0", {1.5, 2.25}}, {"1:c", {3, 4}}}});
   obs.frames.push_back({20, "cam1", {{"2:3", {100.125, 7}}}});
   Write(out / "fuzz_json" / "observations", Text(0, io::ObservationsToJson(obs)));

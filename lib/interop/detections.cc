@@ -334,7 +334,7 @@ io::Observations TagFramesToObservations(const std::vector<tag_frame_t>& frames)
     auto it = camera_index.find(f.camera_id);
     if (it == camera_index.end()) {
       it = camera_index.emplace(f.camera_id, obs.cameras.size()).first;
-      obs.cameras.push_back({f.camera_id, 0, 0, std::nullopt});
+      obs.cameras.push_back({f.camera_id, 0, 0, std::nullopt, {}});
     }
     io::CameraInfo& cam = obs.cameras[it->second];
     if (f.width > 0 && f.height > 0) cam.width = f.width, cam.height = f.height;

@@ -185,7 +185,7 @@ TEST(Interop, TagRolesSelectTheObjectTags) {
 // Unsynchronised cameras (a live log): resampled on one grid, a point moving linearly is interpolated exactly.
 TEST(Interop, UnsynchronisedCamerasAreResampledToCommonTimes) {
   io::Observations obs;
-  obs.cameras = {{"cam0", 640, 480, std::nullopt}, {"cam1", 640, 480, std::nullopt}};
+  obs.cameras = {{"cam0", 640, 480, std::nullopt, {}}, {"cam1", 640, 480, std::nullopt, {}}};
   auto u = [](int64_t t) { return 100.0 + 0.001 * static_cast<double>(t - 1'000'000); };  // px, linear in time
   for (int i = 0; i < 30; ++i) {
     const int64_t t0 = 1'000'000 + 33'333 * i, t1 = t0 + 11'000;  // cam1 exposes 11 ms later

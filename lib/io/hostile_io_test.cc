@@ -66,7 +66,7 @@ TEST(HostileIo, InvalidUtf8IsReplacedNotThrown) {
   ASSERT_NO_THROW(text = DumpJson(j));
   EXPECT_EQ(text, "{\"name\":\"m_\xef\xbf\xbd.png\"}");
   Observations obs;
-  obs.cameras.push_back({std::string("c\xc3"), 640, 480, std::nullopt});
+  obs.cameras.push_back({std::string("c\xc3"), 640, 480, std::nullopt, {}});
   EXPECT_NO_THROW(ObservationsToJson(obs));
 }
 

@@ -8,23 +8,22 @@
 
 namespace rigrecon::reconstruct {
 
-std::map<std::string, double> PerCameraRmsPx(const PlanarEstimate& estimate, const io::Observations& obs) {
+std::map<std::string, double> PerCameraRmsPx(const planar::PlanarMotionSolution& estimate, const io::Observations& obs) {
   std::map<int64_t, std::size_t> frame_of;
   for (std::size_t f = 0; f < estimate.utimes.size(); ++f) frame_of[estimate.utimes[f]] = f;
   std::map<std::string, std::pair<double, int>> sum;  // camera -> (sum of squared px, points)
   const Eigen::Vector3d axis = estimate.axis.normalized();
   for (const io::ObservationFrame& frame : obs.frames) {
     const auto f = frame_of.find(frame.utime);
-    const PlanarCamera* cam = estimate.FindCamera(frame.camera);
-    if (f == frame_of.end() || cam == nullptr || f->second >= estimate.angles.size() || f->second >= estimate.t.size()) {
-      continue;
-    }
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(estimate.angles[f->second], axis).toRotationMatrix();
-    const Eigen::Vector3d shift = estimate.plane_basis * estimate.t[f->second];
+    const planar::PlanarCameraSolution* cam = estimate.FindCamera(frame.camera);
+    const auto fi = f == frame_of.end() ? 0 : static_cast<Eigen::Index>(f->second);
+    if (f == frame_of.end() || cam == nullptr || fi >= estimate.angle.size() || fi >= estimate.t.cols()) continue;
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(estimate.angle[fi], axis).toRotationMatrix();
+    const Eigen::Vector3d shift = estimate.plane_basis * estimate.t.col(fi);
     for (const auto& [id, uv] : frame.points) {
-      const auto s = cam->points.find(id);
-      if (s == cam->points.end()) continue;
-      const Eigen::Vector3d X = R * s->second + shift;
+      const std::optional<Eigen::Vector3d> s = cam->FindPoint(id);
+      if (!s) continue;
+      const Eigen::Vector3d X = R * *s + shift;
       const Eigen::Vector2d x = cam->P.leftCols<3>() * X + cam->P.col(3);
       auto& [ss, n] = sum[frame.camera];
       ss += (x - uv).squaredNorm();

@@ -16,14 +16,14 @@
 #include <string>
 
 #include "io/observations.h"
-#include "reconstruct/solvers.h"
+#include "planar/planar_solver.h"
 
 namespace rigrecon::reconstruct {
 
 // RMS (px) over every observed point of each camera: x = P (R(axis, angle_f) s + plane_basis t_f, 1), the
-// motion model of PlanarEstimate (docs/math.md §A.0). Points the estimate does not know are skipped; a camera
+// affine motion model of planar::PlanarMotionSolution (docs/math.md §A.0). Points the estimate does not know are skipped; a camera
 // without any point is absent from the result.
-std::map<std::string, double> PerCameraRmsPx(const PlanarEstimate& estimate, const io::Observations& obs);
+std::map<std::string, double> PerCameraRmsPx(const planar::PlanarMotionSolution& estimate, const io::Observations& obs);
 
 class CameraResidualGate {
  public:

@@ -11,28 +11,36 @@ namespace rigrecon::reconstruct {
 namespace {
 
 // Two cameras looking at a 4-point object turning about e3, five frames; observations exact.
-void MakeWindow(PlanarEstimate* est, io::Observations* obs) {
+void MakeWindow(planar::PlanarMotionSolution* est, io::Observations* obs) {
   est->axis = Eigen::Vector3d::UnitZ();
+  est->angle.resize(5);
+  est->t.resize(2, 5);
   for (int f = 0; f < 5; ++f) {
     est->utimes.push_back(1000 * (f + 1));
-    est->angles.push_back(0.2 * f);
-    est->t.emplace_back(0.1 * f, -0.05 * f);
+    est->angle[f] = 0.2 * f;
+    est->t.col(f) = Eigen::Vector2d(0.1 * f, -0.05 * f);
   }
   for (int k = 0; k < 2; ++k) {
-    PlanarCamera c;
+    planar::PlanarCameraSolution c;
     c.id = "cam" + std::to_string(k);
     c.P << 400, 10 * k, 30, 320, -20, 380, 50 + 10 * k, 240;
     c.rho = 400;
-    c.points = {{"1:0", {0.1, 0.2, 0.0}}, {"1:1", {-0.3, 0.1, 0.5}}, {"1:2", {0.2, -0.2, 1.0}}, {"1:3", {0, 0, 0.3}}};
+    c.SetPoint("1:0", {0.1, 0.2, 0.0});
+    c.SetPoint("1:1", {-0.3, 0.1, 0.5});
+    c.SetPoint("1:2", {0.2, -0.2, 1.0});
+    c.SetPoint("1:3", {0, 0, 0.3});
     est->cameras.push_back(c);
-    obs->cameras.push_back({c.id, 640, 480, std::nullopt});
+    obs->cameras.push_back({c.id, 640, 480, std::nullopt, {}});
   }
   for (std::size_t f = 0; f < est->utimes.size(); ++f) {
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(est->angles[f], Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const auto fi = static_cast<Eigen::Index>(f);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(est->angle[fi], Eigen::Vector3d::UnitZ()).toRotationMatrix();
     for (const auto& c : est->cameras) {
       io::ObservationFrame frame{est->utimes[f], c.id, {}};
-      for (const auto& [id, s] : c.points) {
-        const Eigen::Vector3d X = R * s + est->plane_basis * est->t[f];
+      for (std::size_t n = 0; n < c.point_ids.size(); ++n) {
+        const std::string& id = c.point_ids[n];
+        const Eigen::Vector3d s = c.points.col(static_cast<Eigen::Index>(n));
+        const Eigen::Vector3d X = R * s + est->plane_basis * est->t.col(fi);
         frame.points[id] = c.P.leftCols<3>() * X + c.P.col(3);
       }
       obs->frames.push_back(frame);
@@ -41,7 +49,7 @@ void MakeWindow(PlanarEstimate* est, io::Observations* obs) {
 }
 
 TEST(CameraGate, PerCameraRmsIsExactAndSeesAnOffsetCopy) {
-  PlanarEstimate est;
+  planar::PlanarMotionSolution est;
   io::Observations obs;
   MakeWindow(&est, &obs);
   auto rms = PerCameraRmsPx(est, obs);

@@ -1,11 +1,11 @@
 #include "reconstruct/reconstructor.h"
-#include "io/json_util.h"
 
 #include <algorithm>
 #include <chrono>
 #include <ctime>
 
 #include "common/check.h"
+#include "common/logging.h"
 #include "reconstruct/messages.h"
 
 namespace rigrecon::reconstruct {

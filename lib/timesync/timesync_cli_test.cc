@@ -79,7 +79,7 @@ TEST(TimesyncCli, DegenerateAndOutOfRangeExitOneWithTheStatus) {
 
 TEST(Synchronise, ResamplingIsExactForQuinticTracks) {
   io::Observations obs;
-  obs.cameras = {{"a", 10, 10, std::nullopt}, {"b", 10, 10, std::nullopt}};
+  obs.cameras = {{"a", 10, 10, std::nullopt, {}}, {"b", 10, 10, std::nullopt, {}}};
   auto track = [](double t) {
     return Eigen::Vector2d(1 + 2 * t - 0.5 * t * t + 0.1 * t * t * t - 0.02 * std::pow(t, 5), 3 - t * t);
   };

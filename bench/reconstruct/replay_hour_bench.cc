@@ -102,6 +102,6 @@ int main(int argc, char** argv) {
   }
   rec.Finish();
   std::printf("total: %ld windows, %ld OK; final estimate %s, trajectory RMS %.3f px\n", static_cast<long>(sink.n),
-              static_cast<long>(sink.ok), planar::StatusName(rec.RigEstimate().status), rec.RigEstimate().rms_px);
+              static_cast<long>(sink.ok), rigrecon::planar::StatusName(rec.RigEstimate().status), rec.RigEstimate().rms_px);
   return 0;
 }

@@ -39,8 +39,12 @@ void BM_PlanarSolveSynchronised(benchmark::State& state) {
   const SyncScene scene = BenchScene(static_cast<double>(state.range(0)));
   std::vector<double> offsets(scene.true_offset_us.begin(), scene.true_offset_us.end());
   const io::Observations synced = SynchroniseObservations(scene.observations, offsets);
-  std::vector<std::string> dropped, detail;
-  const planar::PlanarMotionProblem problem = planar::BuildPlanarProblemOrThrow(synced, &dropped, &detail);
+  const planar::PlanarProblemBuild build = planar::BuildPlanarProblem(synced);
+  if (!build.ok) {
+    state.SkipWithError(build.message.c_str());
+    return;
+  }
+  const planar::PlanarMotionProblem& problem = build.problem;
   planar::PlanarPipelineOptions options;
   options.Check();
   for (auto _ : state) {

@@ -231,12 +231,13 @@ void CameraConfig::Check() const {
 
 void CameraConfig::CheckIntrinsicsFile() const {
   if (intrinsics.empty()) return;
-  const std::string w = "camera '" + id + "': intrinsics file '" + intrinsics + "'";
+  const std::string file = intrinsics.substr(0, intrinsics.rfind('#'));  // "<file>#camN" names a camchain entry
+  const std::string w = "camera '" + id + "': intrinsics file '" + file + "'";
   std::error_code ec;
-  const fs::file_status st = fs::status(intrinsics, ec);
+  const fs::file_status st = fs::status(file, ec);
   if (ec || !fs::exists(st)) throw InputError(w + " does not exist");
   if (!fs::is_regular_file(st)) throw InputError(w + " is not a regular file");
-  std::ifstream in(intrinsics);
+  std::ifstream in(file);
   if (!in || in.peek() == std::ifstream::traits_type::eof()) {
     throw InputError(w + (in ? " is empty" : " cannot be read"));
   }
@@ -395,6 +396,7 @@ RigConfig ParseRigConfig(const std::string& yaml_text, const std::string& base_d
         cam.height = Get(c, "height", cam.height, w);
         cam.pixel_format = Get(c, "pixel_format", cam.pixel_format, w);
         cam.intrinsics = ResolveIntrinsics(base_dir, Get<std::string>(c, "intrinsics", "", w));
+        cam.CheckIntrinsicsFile();  // missing / directory / unreadable: named before the reader runs
         cam.model = LoadIntrinsics(cam, w);
         cam.clock_offset_us = Get<int64_t>(c, "clock_offset_us", 0, w);
         cfg.cameras.push_back(cam);

@@ -88,7 +88,8 @@ TEST_F(RigIntrinsics, ErrorsNameTheRigFileTheCameraAndTheField) {
     LoadRigConfig(Rig("  - {id: a, source: a, intrinsics: missing.yaml}\n"));
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("cameras[a].intrinsics: " + (dir_ / "missing.yaml").string() + ": cannot open"));
+    // The file is checked before the reader runs (issue 14 item 13): missing, a directory, unreadable.
+    EXPECT_THAT(e.what(), HasSubstr("camera 'a': intrinsics file '" + (dir_ / "missing.yaml").string() + "' does not exist"));
   }
   camera::WriteOpenCvCalibration(model_, (dir_ / "cam0.yaml").string());
   try {

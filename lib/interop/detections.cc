@@ -401,7 +401,7 @@ io::Observations ResampleToCommonTimes(const io::Observations& obs, const SyncSe
     so.period_us = d[d.size() / 2];
   }
   so.tolerance_us = settings.tolerance_us > 0 ? settings.tolerance_us : so.period_us * 6 / 5;
-  so.max_buffer_frames = 1 << 20;  // batch: everything fits
+  so.max_buffer_frames = 100000;  // batch: the synchroniser's bound (about 55 min of one camera at 30 fps)
   sync::FrameSynchronizer synchronizer(so);
   std::vector<const io::ObservationFrame*> order;
   for (const auto& f : obs.frames) order.push_back(&f);

@@ -101,7 +101,8 @@ TEST(HostileLog, TruncatedLastEventAndGarbageAreReported) {
   const std::string path = TempPath("tail");
   const auto offsets = WriteLog(path);
   std::vector<uint8_t> bytes = ReadAll(path);
-  bytes.resize(bytes.size() - 7);
+  ASSERT_GT(bytes.size(), 7u);
+  bytes.erase(bytes.end() - 7, bytes.end());  // (not resize: GCC 12 under ASan warns of a huge memset bound)
   bus::LogReadStats stats;
   EXPECT_EQ(bus::ReadLogBuffer(bytes.data(), bytes.size(), &stats).size(), 9u);
   EXPECT_TRUE(stats.truncated_tail);

@@ -19,7 +19,8 @@ int WsData(mg_connection*, int, char*, size_t, void*) { return 1; }  // the page
 }  // namespace
 
 ViewServer::ViewServer(const ViewState* state, const std::string& listen, int push_period_ms)
-    : state_(state), push_period_ms_(push_period_ms) {
+    : state_(state), push_period_ms_(push_period_ms),
+      snapshot_(std::make_shared<const std::string>(state->SnapshotJson())) {
   mg_init_library(0);
   if (!mg_check_feature(16)) throw InputError("libcivetweb was built without WebSocket support");
   const char* options[] = {"listening_ports", listen.c_str(), "num_threads", "4", "enable_keep_alive", "yes",
@@ -56,17 +57,22 @@ int ViewServer::HandlePage(mg_connection* conn, void*) {
   return 200;
 }
 
+std::shared_ptr<const std::string> ViewServer::Snapshot() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return snapshot_;
+}
+
 int ViewServer::HandleState(mg_connection* conn, void* self) {
-  const std::string json = static_cast<ViewServer*>(self)->state_->SnapshotJson();
-  mg_send_http_ok(conn, "application/json", static_cast<long long>(json.size()));
-  mg_write(conn, json.data(), json.size());
+  const std::shared_ptr<const std::string> json = static_cast<ViewServer*>(self)->Snapshot();
+  mg_send_http_ok(conn, "application/json", static_cast<long long>(json->size()));
+  mg_write(conn, json->data(), json->size());
   return 200;
 }
 
 void ViewServer::WsReady(mg_connection* conn, void* self) {
   auto* s = static_cast<ViewServer*>(self);
-  const std::string json = s->state_->SnapshotJson();
-  mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_TEXT, json.data(), json.size());
+  const std::shared_ptr<const std::string> json = s->Snapshot();
+  mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_TEXT, json->data(), json->size());
   std::lock_guard<std::mutex> lock(s->mu_);
   s->sockets_.insert(conn);
 }
@@ -78,17 +84,18 @@ void ViewServer::WsClose(const mg_connection* conn, void* self) {
 }
 
 void ViewServer::PushLoop() {
-  uint64_t sent = 0;
+  uint64_t sent = state_->version();
   while (!stop_) {
     std::this_thread::sleep_for(std::chrono::milliseconds(push_period_ms_));
     const uint64_t v = state_->version();
     if (v == sent) continue;
     sent = v;
-    const std::string json = state_->SnapshotJson();
+    auto json = std::make_shared<const std::string>(state_->SnapshotJson());
     std::lock_guard<std::mutex> lock(mu_);
+    snapshot_ = json;
     for (mg_connection* c : sockets_) {
       mg_lock_connection(c);  // civetweb: writes from a thread other than the connection's own are locked
-      mg_websocket_write(c, MG_WEBSOCKET_OPCODE_TEXT, json.data(), json.size());
+      mg_websocket_write(c, MG_WEBSOCKET_OPCODE_TEXT, json->data(), json->size());
       mg_unlock_connection(c);
     }
   }

@@ -7,7 +7,6 @@ option(RIGRECON_SANITIZE "Instrument every rigrecon target with AddressSanitizer
 option(RIGRECON_BUILD_TESTS "Build the unit and integration tests" ON)
 option(RIGRECON_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(RIGRECON_FUZZ "libFuzzer harnesses in fuzz/ (a clang tree: every target instrumented, ASan+UBSan)" OFF)
-option(RIGRECON_FUZZ_RESULTS "fuzz: also the planar/refplane result readers (builds lib/planar and lib/refplane: minutes)" OFF)
 option(RIGRECON_BUILD_TOOLS "Build services and tools (off for a tests-only sanitizer tree still builds what tests run)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

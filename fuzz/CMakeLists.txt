@@ -11,6 +11,7 @@ set(fuzz_out "${PROJECT_BINARY_DIR}/fuzz")
 
 add_executable(fuzz_make_seeds make_seeds.cc)
 target_link_libraries(fuzz_make_seeds PRIVATE rigrecon::build_options rigrecon::bus rigrecon::io rigrecon::config
+  rigrecon::camera
   LCM::lcm opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(fuzz_make_seeds PRIVATE "${PROJECT_SOURCE_DIR}/lib")
 set_target_properties(fuzz_make_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${fuzz_out}")
@@ -18,10 +19,11 @@ set_target_properties(fuzz_make_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${fuz
 add_test(NAME fuzz_seeds COMMAND fuzz_make_seeds "${fuzz_out}/corpus" "${PROJECT_SOURCE_DIR}")
 set_tests_properties(fuzz_seeds PROPERTIES FIXTURES_SETUP fuzz_corpus LABELS fuzz)
 
-# fuzz_harness(<name> DEPS ... [DICT file])
+# fuzz_harness(<name> DEPS ... [SOURCES extra.cc ...] [DICT file])
 function(fuzz_harness name)
-  cmake_parse_arguments(ARG "" "DICT" "DEPS" ${ARGN})
-  add_executable(${name} ${name}.cc)
+  cmake_parse_arguments(ARG "" "DICT" "DEPS;SOURCES" ${ARGN})
+  add_executable(${name} ${name}.cc ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/lib")
   target_link_libraries(${name} PRIVATE rigrecon::build_options ${ARG_DEPS})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${fuzz_out}")
@@ -45,6 +47,11 @@ fuzz_harness(fuzz_lcm_log DEPS rigrecon::bus)
 fuzz_harness(fuzz_json DEPS rigrecon::io DICT json.dict)
 fuzz_harness(fuzz_rig_yaml DEPS rigrecon::config DICT yaml.dict)
 fuzz_harness(fuzz_image DEPS rigrecon::capture)
-if(RIGRECON_FUZZ_RESULTS AND TARGET rigrecon_planar AND TARGET rigrecon_refplane)
-  fuzz_harness(fuzz_results DEPS rigrecon::planar rigrecon::refplane DICT json.dict)
-endif()
+fuzz_harness(fuzz_calibration DEPS rigrecon::camera DICT yaml.dict)
+# The result readers are compiled from their own sources with the enum names (planar_names.cc,
+# refplane_names.cc): linking lib/planar and lib/refplane would build both solvers (Ceres, SuiteSparse) in the
+# clang tree, several minutes of CI for code the readers never call.
+fuzz_harness(fuzz_results DEPS rigrecon::io Eigen3::Eigen
+  SOURCES ${PROJECT_SOURCE_DIR}/lib/planar/planar_result_io.cc ${PROJECT_SOURCE_DIR}/lib/planar/planar_names.cc
+          ${PROJECT_SOURCE_DIR}/lib/refplane/refplane_result_io.cc ${PROJECT_SOURCE_DIR}/lib/refplane/refplane_names.cc
+  DICT json.dict)

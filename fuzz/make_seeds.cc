@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "bus/testing/sample_messages.h"
+#include "camera/calibration_io.h"
 #include "config/rig_config.h"
 #include "io/groundtruth.h"
 #include "io/observations.h"
@@ -69,7 +71,7 @@ int main(int argc, char** argv) {
   BusSeed(bus, 7, bus::testing::MakeAffineCamera("cam0"), "affine_camera");
 
   io::Observations obs;
-  obs.cameras.push_back({"cam0", 640, 480, Eigen::Vector4d(500, 500, 320, 240)});
+  obs.cameras.push_back({"cam0", 640, 480, Eigen::Vector4d(500, 500, 320, 240), {}});
   obs.cameras.push_back({"cam1", 1280, 720, std::nullopt, {}});
   obs.frames.push_back({10, "cam0", {{"1:0", {1.5, 2.25}}, {"1:c", {3, 4}}}});
   obs.frames.push_back({20, "cam1", {{"2:3", {100.125, 7}}}});
@@ -122,6 +124,44 @@ int main(int argc, char** argv) {
     std::vector<uint8_t> b = Encode(bus::testing::MakeCaptureStatus());
     lcm::LogEvent ev{4, t, "CAPTURE_STATUS_cam0", static_cast<int32_t>(b.size()), b.data()};
     log.writeEvent(&ev);
+  }
+
+  {
+    // Calibration files as the project's writers spell them (the same layouts OpenCV, ROS and Kalibr write),
+    // and the docs' examples; the first byte picks the reader (fuzz_calibration.cc).
+    const fs::path calib = out / "fuzz_calibration";
+    fs::create_directories(calib);
+    camera::CameraModel m;
+    m.image_size = {640, 480};
+    m.K = {410.5, 409.25, 320.5, 240.5};
+    m.distortion = {camera::DistortionModel::kRadTan, {-0.3, 0.09, 0.001, -0.0005, -0.012}};
+    const fs::path tmp = calib / "tmp.yaml";
+    auto seed = [&](uint8_t selector, const std::string& name) {
+      std::ifstream in(tmp, std::ios::binary);
+      const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      Write(calib / name, Text(selector, text));
+    };
+    camera::WriteOpenCvCalibration(m, tmp.string());
+    seed(1, "opencv_radtan");
+    camera::WriteRosCameraInfo(m, "cam0", tmp.string());
+    seed(2, "ros_plumb_bob");
+    camera::CameraModel fisheye = m;
+    fisheye.distortion = {camera::DistortionModel::kEquidistant, {0.05, -0.01, 0.002, -0.0003}};
+    camera::CameraModel radtan4 = m;
+    radtan4.distortion.coeffs.resize(4);  // Kalibr's radtan: k1, k2, p1, p2
+    camera::WriteKalibrCamchain({{"cam0", radtan4, std::nullopt, "/cam0/image_raw"},
+                                 {"cam1", fisheye, Eigen::Matrix4d::Identity(), "/cam1/image_raw"}},
+                                tmp.string());
+    seed(3, "kalibr_camchain");
+    seed(4, "kalibr_auto_cam1");
+    camera::WriteOpenCvCalibration(fisheye, tmp.string());
+    seed(0, "opencv_equidistant_auto");
+    fs::remove(tmp);
+    for (const char* name : {"cam0.yaml", "cam1.yaml", "cam2.yaml", "cam3.yaml"}) {
+      std::ifstream in(src / "docs" / "examples" / name, std::ios::binary);
+      const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      if (!text.empty()) Write(calib / (std::string("docs_") + name), Text(0, text));
+    }
   }
 
   const fs::path images = out / "fuzz_image";

@@ -97,6 +97,7 @@ void CheckKnownKeys(const YAML::Node& node, const std::set<std::string>& known, 
 #define RIGRECON_RECONSTRUCT_SERVICE_FIELDS(X)                                                                  \
   X(keyframe_min_coverage) X(sync_max_delay_us) X(backwards_tolerance_us) X(merge_max_rms_px)                 \
   X(merge_max_camera_rel) X(merge_min_windows_for_gate) X(reanchor_rms_ratio) X(reanchor_min_rig_rms_px)       \
+  X(merge_camera_jump_factor) X(merge_camera_jump_floor_px)                                                   \
   X(refplane_period_us) X(refplane_max_object_frames) X(status_period_us) X(max_trajectory_frames) X(warm_start) \
   X(live_async_solve) X(live_refine_budget_ms)
 #define RIGRECON_REALTIME_SOLVER_FIELDS(X)                                                                     \
@@ -276,6 +277,8 @@ void ReconstructConfig::CheckService() const {
     throw InputError("reconstruct.reanchor_rms_ratio must be in [0, 1) (got " + std::to_string(reanchor_rms_ratio) + ")");
   }
   CheckRange("reconstruct.reanchor_min_rig_rms_px", reanchor_min_rig_rms_px, 0.0, 1000.0);
+  CheckRange("reconstruct.merge_camera_jump_factor", merge_camera_jump_factor, 1.0, 1000.0);
+  CheckRange("reconstruct.merge_camera_jump_floor_px", merge_camera_jump_floor_px, 0.0, 1000.0);
   CheckRange("reconstruct.refplane_period_us", refplane_period_us, int64_t{0}, 60 * kMinute);
   CheckRange("reconstruct.refplane_max_object_frames", refplane_max_object_frames, 0, window);
   CheckRange("reconstruct.status_period_us", status_period_us, int64_t{1000}, kMinute);

@@ -84,6 +84,8 @@ struct ReconstructConfig {
   int merge_min_windows_for_gate = 3;
   double reanchor_rms_ratio = 0.25;
   double reanchor_min_rig_rms_px = 0.2;
+  double merge_camera_jump_factor = 2.5;    // per-camera residual gate (lib/reconstruct/camera_gate.h)
+  double merge_camera_jump_floor_px = 2.0;
   int64_t refplane_period_us = 2'000'000;   // µs between reference-plane solves
   int refplane_max_object_frames = 2;       // keyframes whose object points enter a reference-plane solve
   int64_t status_period_us = 1'000'000;     // µs between reconstruct_status_t

@@ -1,7 +1,7 @@
 # Planar-motion solver (Angst & Pollefeys, ECCV 2010; docs/math.md §A), its scene generator, scoring and refinement.
 rigrecon_add_library(planar
   SOURCES planar_solver.cc planar_solver_steps.cc planar_pipeline.cc planar_scene.cc planar_alignment.cc planar_refinement.cc
-          planar_result_io.cc
+          planar_result_io.cc planar_names.cc
           perspective_solver.cc perspective_scene.cc perspective_eval.cc
   DEPS rigrecon::common rigrecon::io rigrecon::camera Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg Ceres::ceres)

@@ -62,13 +62,6 @@ PlanarPipelineOptions RealTimePipelineOptions() {
   return o;
 }
 
-std::vector<std::string> PlanarResult::AmbiguityStrings() const {
-  std::vector<std::string> out;
-  for (const auto& a : ambiguities)
-    out.push_back(std::string(AmbiguityName(a.kind)) + (a.camera_id.empty() ? "" : ":" + a.camera_id));
-  return out;
-}
-
 std::string PlanarResult::BriefReport() const {
   std::ostringstream os;
   os << "planar: " << StatusName(status) << ", F=" << closed_form.num_frames << " K=" << closed_form.num_cameras

@@ -1,7 +1,7 @@
 # The reconstruction service (docs/architecture.md §1): one part per stage, Reconstructor wires them.
 rigrecon_add_library(reconstruct
   SOURCES continuity.cc input_timeline.cc keyframes.cc sliding_window.cc solver_inputs.cc merge_policy.cc trajectory.cc
-          solve_worker.cc solve_queue.cc messages.cc result_json.cc reconstructor.cc service.cc
+          solve_worker.cc solve_queue.cc messages.cc result_json.cc reconstructor.cc service.cc camera_gate.cc
   DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes rigrecon::linalg
        rigrecon::planar Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 
@@ -28,7 +28,5 @@ rigrecon_add_test(reconstruct_parts_test
 add_executable(reconstruct_make_scene testing/make_scene.cc)
 target_link_libraries(reconstruct_make_scene PRIVATE rigrecon::build_options rigrecon::reconstruct_testing CLI11::CLI11)
 set_target_properties(reconstruct_make_scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/tests")
-# Per-camera residual gating for the merge (issue 14 item 9), a separate library for the lead to wire in.
-rigrecon_add_library(reconstruct_gate SOURCES camera_gate.cc DEPS rigrecon::reconstruct rigrecon::io Eigen3::Eigen)
-rigrecon_add_test(reconstruct_camera_gate_test SOURCES camera_gate_test.cc DEPS rigrecon::reconstruct_gate)
+rigrecon_add_test(reconstruct_camera_gate_test SOURCES camera_gate_test.cc DEPS rigrecon::reconstruct)
 rigrecon_add_test(reconstruct_replay_damage_test SOURCES replay_damage_test.cc DEPS rigrecon::reconstruct_testing)

@@ -1,13 +1,12 @@
 // Per-camera residual gating for the merge into the rig estimate (issue 14 item 9; SECURITY.md "Live
 // results"). A camera whose reprojection residual in a window jumps far above its own recent level (forged or
-// duplicated detections, a bumped camera) must not pull the accumulated rig estimate: the window is merged
-// without that camera (or not at all when too few cameras remain), and the camera is readmitted as soon as its
-// residuals are back at their level.
+// duplicated detections, a bumped camera) must not pull the accumulated rig estimate: the window is not merged
+// (its motion was fitted with that camera, so no camera of it is trusted), and merging resumes as soon as the
+// camera's residuals are back at their level.
 //
-// Wiring (continuity / reconstructor): after a window solve, r = PerCameraRmsPx(estimate, window_obs);
-// gated = gate.Judge(r); merge only the cameras not in `gated` (MergeIntoRig on a copy of the aligned
-// estimate with those cameras removed); count gated cameras in the status (e.g. reject reason
-// "camera_residual_jump").
+// Wired in Reconstructor::CompletePlanar: after a window solve, gate.Judge(PerCameraRmsPx(window, obs)); a
+// non-empty verdict turns the merge decision into kRejectCameraJump (merge_policy.h GateCameraJump) and the
+// gated cameras are counted in reconstruct_status_t's rejects as "camera_residual_jump".
 #pragma once
 
 #include <deque>

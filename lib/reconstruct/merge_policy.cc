@@ -12,6 +12,7 @@ const char* MergeActionName(MergeAction action) {
     case MergeAction::kRejectRms: return "reject_rms";
     case MergeAction::kNotAligned: return "not_aligned";
     case MergeAction::kRejectCameras: return "reject_cameras";
+    case MergeAction::kRejectCameraJump: return "reject_camera_jump";
   }
   return "?";
 }
@@ -86,8 +87,17 @@ void ApplyMerge(const MergeDecision& d, AccumulatedRig* rig) {
     case MergeAction::kRejectRms:
     case MergeAction::kNotAligned:
     case MergeAction::kRejectCameras:
+    case MergeAction::kRejectCameraJump:
       return;
   }
+}
+
+void GateCameraJump(const std::set<std::string>& jumped, MergeDecision* decision) {
+  if (jumped.empty() || !decision->merges()) return;
+  std::string names;
+  for (const std::string& id : jumped) names += (names.empty() ? "" : ", ") + id;
+  decision->action = MergeAction::kRejectCameraJump;
+  decision->note = "not merged: reprojection residual of " + names + " jumped above its recent level";
 }
 
 }  // namespace rigrecon::reconstruct

@@ -13,8 +13,12 @@
 //   5. >= merge_min_windows_for_gate windows merged and the aligned cameras differ by more than
 //      merge_max_camera_rel (relative)                     -> kRejectCameras: published, not merged
 //   6. otherwise                                           -> kMerge: running mean into the estimate
+// and after the decision, in Reconstructor (stateful, camera_gate.h): a camera whose residual jumped far above
+// its own recent level turns a merging decision into kRejectCameraJump (published, not merged), see
+// GateCameraJump below.
 #pragma once
 
+#include <set>
 #include <string>
 
 #include "planar/planar_pipeline.h"
@@ -36,7 +40,7 @@ struct AccumulatedRig {
   double rms_px = 0;
 };
 
-enum class MergeAction { kFirst, kMerge, kReanchor, kRejectRms, kNotAligned, kRejectCameras };
+enum class MergeAction { kFirst, kMerge, kReanchor, kRejectRms, kNotAligned, kRejectCameras, kRejectCameraJump };
 const char* MergeActionName(MergeAction action);  // "first", "merge", ...
 
 struct MergeDecision {
@@ -54,5 +58,10 @@ MergeDecision DecideMerge(const planar::PlanarResult& window, const AccumulatedR
 // Carries out a decision: kFirst and kMerge merge `published` (running mean), kReanchor replaces the estimate
 // by it (the count of merged windows continues); the rejections leave `rig` unchanged.
 void ApplyMerge(const MergeDecision& decision, AccumulatedRig* rig);
+// The per-camera residual gate's verdict on a decision (issue 14 item 9: forged or duplicated detections, a
+// bumped camera): when `jumped` (the cameras CameraResidualGate::Judge left out) is not empty, a merging decision
+// becomes kRejectCameraJump with a note naming them. The window's motion was fitted with those cameras, so no
+// camera of it enters the estimate; the published window keeps its gauge and content.
+void GateCameraJump(const std::set<std::string>& jumped, MergeDecision* decision);
 
 }  // namespace rigrecon::reconstruct

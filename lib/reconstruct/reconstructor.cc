@@ -76,6 +76,8 @@ Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions 
     : rig_cfg_(Checked(rig)),
       options_(options),
       merge_policy_(MakeMergePolicy(rig.reconstruct)),
+      camera_gate_(CameraResidualGate::Options{rig.reconstruct.merge_camera_jump_factor,
+                                               rig.reconstruct.merge_camera_jump_floor_px, 20}),
       planar_(planar),
       refplane_(refplane),
       sink_(sink),
@@ -257,6 +259,8 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
     ++stats_.windows_ok;
     e.solution = planar::ToAxisFrame(e.solution);
     MergeDecision decision = DecideMerge(e, rig_, merge_policy_);
+    GateCameraJump(camera_gate_.Judge(PerCameraRmsPx(e.solution, job->input.obs)), &decision);
+    if (decision.action == MergeAction::kRejectCameraJump) ++stats_.windows_gated;
     ApplyMerge(decision, &rig_);
     if (decision.merges()) ++stats_.windows_merged;
     if (decision.action == MergeAction::kReanchor) ++stats_.reanchored;
@@ -353,6 +357,7 @@ reconstruct_status_t Reconstructor::MakeStatus(const std::string& st) {
   r.frames_accepted = frames_accepted_;
   r.last_frame_utime = last_frame_utime_;
   if (router_) r.rejects = router_->counters().Snapshot(false);
+  if (camera_gate_.gated() > 0) r.rejects.emplace_back("camera_residual_jump", camera_gate_.gated());
   for (std::size_t k = 0; k < context_.camera_ids.size(); ++k) {
     r.sync_too_late += sync_.stats(static_cast<int>(k)).too_late;
     r.sync_duplicates += sync_.stats(static_cast<int>(k)).duplicates;

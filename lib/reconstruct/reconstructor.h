@@ -37,6 +37,7 @@
 #include "bus/tag_frame_validator.h"
 #include "common/percentiles.h"
 #include "config/rig_config.h"
+#include "reconstruct/camera_gate.h"
 #include "reconstruct/continuity.h"
 #include "reconstruct/merge_policy.h"
 #include "reconstruct/result_json.h"
@@ -78,6 +79,7 @@ struct ReconstructorStats {
   int64_t windows_merged = 0;
   int64_t windows_not_aligned = 0;
   int64_t reanchored = 0;         // windows that replaced the rig estimate
+  int64_t windows_gated = 0;      // OK windows not merged because a camera's residual jumped (camera_gate.h)
   int64_t refplane_solves = 0;
   int64_t refplane_ok = 0;
   int64_t windows_superseded = 0;  // async: a due window replaced a waiting one (never solved)
@@ -149,6 +151,7 @@ class Reconstructor {
   config::RigConfig rig_cfg_;
   ReconstructorOptions options_;
   MergePolicy merge_policy_;
+  CameraResidualGate camera_gate_;
   PlanarSolver* planar_;
   RefplaneSolver* refplane_;
   ResultSink* sink_;

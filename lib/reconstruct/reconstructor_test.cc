@@ -218,6 +218,60 @@ TEST(Reconstructor, CameraRestartDegradesThenRecoversWithinOneWindow) {
   EXPECT_EQ(run->estimate.solution.cameras.size(), 4u);
 }
 
+// Issue 14 item 9: a camera whose detections turn bad (here: every corner of cam3 shifted by 12 px for 3 s,
+// as a forged stream or a bumped camera would) must not pull the rig estimate. The windows in which its
+// residual jumps are published but not merged ("reject_camera_jump", counted as camera_residual_jump), and
+// merging resumes once the bad frames have left the keyframe history (reconstruct.keyframe_history, 3 s here).
+TEST(Reconstructor, CameraWhoseResidualJumpsIsNotMerged) {
+  SceneOptions so;
+  so.duration_s = 16;
+  SyntheticRig rig(so);
+  config::RigConfig cfg = rig.Config(30, 10);
+  cfg.reconstruct.keyframe_history = 90;
+  const int64_t clean_after = 3'000'000 + 1'100'000;  // µs: the history, then one window
+  const int64_t bad_from = so.start_utime + 5'000'000, bad_to = so.start_utime + 8'000'000;
+  std::vector<Event> events = ToEvents(rig.Events());
+  int shifted = 0;
+  for (Event& e : events) {
+    if (e.channel != "TAGS_cam3") continue;
+    tag_frame_t f;
+    ASSERT_GT(f.decode(e.data.data(), 0, static_cast<int>(e.data.size())), 0);
+    if (f.utime < bad_from || f.utime >= bad_to) continue;
+    for (tag_detection_t& d : f.detections) {
+      for (auto& c : d.corners) c[0] += 12.0;
+      d.center[0] += 12.0;
+    }
+    e.data.resize(static_cast<std::size_t>(f.getEncodedSize()));
+    f.encode(e.data.data(), 0, static_cast<int>(e.data.size()));
+    ++shifted;
+  }
+  ASSERT_GT(shifted, 60);
+  const auto run = RunPipeline(rig, cfg, events);
+  int gated = 0, merged_after = 0;
+  for (const auto& m : run->sink.planar) {
+    if (m.message.find("cam3 jumped") != std::string::npos) {
+      ++gated;
+      EXPECT_GE(m.utime, bad_from) << m.message;
+      EXPECT_LE(m.utime, bad_to + clean_after) << m.message;
+    } else if (m.utime > bad_to + clean_after && m.status == 0) {
+      ++merged_after;
+    }
+  }
+  EXPECT_GE(gated, 3);
+  EXPECT_EQ(run->stats.windows_gated, gated);
+  EXPECT_GE(merged_after, 5);
+  bool counted = false;
+  for (const auto& st : run->sink.status)
+    for (int i = 0; i < st.num_reject_reasons; ++i) counted |= st.reject_reasons[i] == "camera_residual_jump";
+  EXPECT_TRUE(counted);
+  EXPECT_GE(run->stats.windows_ok - run->stats.windows_merged, gated);
+  const TrajectoryError e = Score(rig, run->estimate);
+  EXPECT_LT(e.camera_rel, 1e-6);
+  EXPECT_EQ(run->estimate.solution.cameras.size(), 4u);
+  std::printf("camera jump: %d windows gated, %d merged after it, camera rel error %.2e\n", gated, merged_after,
+              e.camera_rel);
+}
+
 TEST(Reconstructor, TenPercentDroppedFrames) {
   SceneOptions so;
   so.duration_s = 10;

@@ -2,7 +2,7 @@
 # bundle adjustment and the Sturm-Triggs baseline. SuiteSparse stays private (no public header includes it).
 rigrecon_add_library(refplane
   SOURCES refplane_solver.cc refplane_null_space.cc refplane_geometry.cc refplane_scene.cc refplane_alignment.cc
-          refplane_result_io.cc refplane_refinement.cc refplane_calibration.cc
+          refplane_result_io.cc refplane_names.cc refplane_refinement.cc refplane_calibration.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg SuiteSparse::CHOLMOD Ceres::ceres)
 # rigrecon::refplane_cli: the rigrecon-solve / rigrecon-eval subcommands (picked up by tools/solve, tools/eval).

@@ -115,6 +115,7 @@ void Reconstructor::Attach(bus::MessageRouter* router) {
 
 void Reconstructor::Attach(bus::Bus* bus) {
   router_ = &bus->router();
+  live_bus_ = true;
   // Queue of 1000 datagrams (~8 s of 4 cameras at 30 fps, ~2 MB): a slow window does not lose frames.
   bus->Subscribe<tag_frame_t>(
       names_.TagsPattern(), [this](const tag_frame_t& f, const bus::ReceiveInfo& i) { OnTagFrame(f, i); },
@@ -358,6 +359,12 @@ reconstruct_status_t Reconstructor::MakeStatus(const std::string& st) {
   r.last_frame_utime = last_frame_utime_;
   if (router_) r.rejects = router_->counters().Snapshot(false);
   if (camera_gate_.gated() > 0) r.rejects.emplace_back("camera_residual_jump", camera_gate_.gated());
+  // Live: datagrams the kernel dropped on this process's sockets before liblcm saw them (full receive buffer;
+  // SECURITY.md "Exposure of the bus"), summed over its UDP sockets since they were opened.
+  if (live_bus_) {
+    const int64_t drops = bus::UdpReceiveDrops();
+    if (drops > 0) r.rejects.emplace_back("udp_receive_drops", drops);
+  }
   for (std::size_t k = 0; k < context_.camera_ids.size(); ++k) {
     r.sync_too_late += sync_.stats(static_cast<int>(k)).too_late;
     r.sync_duplicates += sync_.stats(static_cast<int>(k)).duplicates;

@@ -35,6 +35,7 @@
 #include "bus/bus.h"
 #include "bus/router.h"
 #include "bus/tag_frame_validator.h"
+#include "bus/udp_drops.h"
 #include "common/percentiles.h"
 #include "config/rig_config.h"
 #include "reconstruct/camera_gate.h"
@@ -152,6 +153,7 @@ class Reconstructor {
   ReconstructorOptions options_;
   MergePolicy merge_policy_;
   CameraResidualGate camera_gate_;
+  bool live_bus_ = false;  // Attach(bus::Bus*): the kernel's UDP drops are reported in the status
   PlanarSolver* planar_;
   RefplaneSolver* refplane_;
   ResultSink* sink_;

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -19,8 +20,19 @@ namespace rigrecon {
 inline void SetCliExample(CLI::App& app, const std::string& example) { app.footer("\nExample:\n  " + example); }
 
 // What a program does with a CLI::ParseError: help (and --version) -> printed, 0; anything else -> one line, 2.
+// An unknown flag is named first: CLI11 checks required options before it looks at what it could not parse, so
+// `tool --in-file x` would otherwise say "--in is required" about a typo.
 inline int CliParseErrorExit(CLI::App& app, const CLI::ParseError& e, const char* tool) {
   if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+  if (e.get_exit_code() != static_cast<int>(CLI::ExitCodes::ExtrasError) && !app.get_allow_extras()) {
+    std::vector<std::string> extras;
+    for (const std::string& arg : app.remaining(true))
+      if (arg.size() > 1 && arg[0] == '-') extras.push_back(arg);  // the flags (their values follow them)
+    if (!extras.empty()) {
+      std::fprintf(stderr, "%s: error: %s (see --help)\n", tool, CLI::ExtrasError(extras).what());
+      return 2;
+    }
+  }
   std::fprintf(stderr, "%s: error: %s (see --help)\n", tool, e.what());
   return 2;
 }

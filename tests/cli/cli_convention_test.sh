@@ -2,8 +2,7 @@
 # The command-line convention (README "Programs", lib/common/cli_main.h), checked for every program in the
 # build tree's bin/ and every script in tools/:
 #   --help: usage with an "example" line on stdout, exit 0, quickly and without doing anything (no file written);
-#   a bad flag: exit 2 and ONE line on stderr (scripts name the flag; CLI11 programs may name a missing
-#   required option first);
+#   a bad flag: exit 2 and ONE line on stderr naming the flag (before any missing required option);
 #   bad input (a file that is not what it should be): exit 2, one line, the file named at most once.
 # usage: cli_convention_test.sh SOURCE_DIR BIN_DIR
 set -uo pipefail
@@ -60,14 +59,13 @@ touch "$tmp/stamp"
 for p in "${programs[@]}"; do
   [[ -x "$bin/$p" ]] || { bad "$p not built in $bin"; continue; }
   check_help "$p" "$bin/$p"
-  # (CLI11 reports a missing required option before an unexpected one, so the line may name either.)
-  check_error "$p --no-such-flag" "see --help" "$bin/$p" --no-such-flag
+  check_error "$p --no-such-flag" "--no-such-flag" "$bin/$p" --no-such-flag
   rm -rf "$tmp/cwd"/*
 done
 for sub in planar refplane; do
   for p in rigrecon-solve rigrecon-eval; do
     check_help "$p $sub" "$bin/$p" "$sub"
-    check_error "$p $sub --no-such-flag" "see --help" "$bin/$p" "$sub" --no-such-flag
+    check_error "$p $sub --no-such-flag" "--no-such-flag" "$bin/$p" "$sub" --no-such-flag
   done
 done
 for s in "${scripts[@]}"; do

@@ -32,6 +32,8 @@ struct LogReadStats {
   int64_t skipped_bytes = 0;    // bytes passed over while resynchronising (including a truncated last event)
   bool truncated_tail = false;  // the file ends inside an event
   bool Lost() const { return corrupt_regions > 0 || truncated_tail; }
+  // Not an lcm-log at all: bytes but not one valid event (a caller reports it as bad input, exit 2).
+  bool NotALog() const { return events == 0 && Lost(); }
   std::string Describe() const;  // "" when nothing was lost, else one line for the user
 };
 

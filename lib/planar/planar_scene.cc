@@ -10,12 +10,6 @@
 namespace rigrecon::planar {
 namespace {
 
-Eigen::Matrix3d RotZ(double a) {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  R.topLeftCorner<2, 2>() = PlanarRotation(a);
-  return R;
-}
-
 }  // namespace
 
 void RenderAffine(const PlanarMotionSolution& truth, double noise_sigma_px, uint32_t seed,
@@ -157,7 +151,7 @@ PlanarScene MakePlanarScene(const PlanarSceneOptions& o) {
       Eigen::MatrixXd& W = scene.problem.cameras[static_cast<std::size_t>(k)].W;
       for (int f = 0; f < F; ++f) {
         for (Eigen::Index n = 0; n < cam.points.cols(); ++n) {
-          Eigen::Vector3d X = RotZ(gt.angle[f]) * cam.points.col(n);
+          Eigen::Vector3d X = RotationAboutZ(gt.angle[f]) * cam.points.col(n);
           X.head<2>() += gt.t.col(f);
           const Eigen::Vector3d Xc = T.topLeftCorner<3, 3>() * X + T.topRightCorner<3, 1>();
           W(f, 2 * n) = Kk[0] * Xc.x() / Xc.z() + Kk[2];
@@ -201,7 +195,7 @@ io::GroundTruth SceneToGroundTruth(const PlanarScene& scene) {
     fr.angle = scene.truth.angle[f];
     fr.t = scene.truth.t.col(f);
     fr.T_world_object = Eigen::Matrix4d::Identity();
-    fr.T_world_object.topLeftCorner<3, 3>() = RotZ(fr.angle);
+    fr.T_world_object.topLeftCorner<3, 3>() = RotationAboutZ(fr.angle);
     fr.T_world_object.block<2, 1>(0, 3) = fr.t;
     g.object_frames.push_back(fr);
   }

@@ -225,5 +225,7 @@ double ReprojectionRms(const PlanarMotionProblem& problem, const PlanarMotionSol
 
 // R(e3, angle) restricted to the plane: [[c, -s], [s, c]].
 Eigen::Matrix2d PlanarRotation(double angle);
+// R(e3, angle), 3 x 3 (the rotation of the object frame in the axis frame, docs/math.md §A.0).
+Eigen::Matrix3d RotationAboutZ(double angle);
 
 }  // namespace rigrecon::planar

@@ -64,6 +64,7 @@ int main(int argc, char** argv) {
       ro.out_json = out_json;
       ro.deterministic = !wall_timing;
       const auto s = rigrecon::reconstruct::RunReplay(rig, ro, solvers.planar.get(), solvers.refplane.get());
+      if (s.log.NotALog()) throw rigrecon::InputError(replay + ": not an lcm-log (no valid event; " + s.log.Describe() + ")");
       rigrecon::GetLogger("reconstruct")
           ->info("replayed {} events: {} planar, {} refplane, {} status messages; final estimate {}", s.events, s.planar,
                  s.refplane, s.status, s.final_status);

@@ -96,6 +96,9 @@ for p in rigrecon-export rigrecon-import; do
   [[ -x "$bin/$p" ]] || continue
   check_error "$p on garbage" garbage.json "$bin/$p" $([[ $p == rigrecon-export ]] && echo "--result $tmp/garbage.json --format ply --out $tmp/x.ply" || echo "--in $tmp/garbage.json --out $tmp/x.json")
 done
+check_error "logstat on a file that is not a log" garbage.lcm "$bin/rigrecon-logstat" "$tmp/garbage.lcm"
+check_error "reconstruct --replay of a file that is not a log" garbage.lcm "$bin/rigrecon-reconstruct" \
+  --config "$src/docs/examples/rig-v4l2.yaml" --replay "$tmp/garbage.lcm"
 [[ -x "$bin/rigrecon-view" ]] && check_error "view on a garbage log" garbage.lcm "$bin/rigrecon-view" --replay "$tmp/garbage.lcm" --listen 127.0.0.1:0
 
 # The example configuration of docs/deploy.md loads (no cameras needed for --print-lcm).

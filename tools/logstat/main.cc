@@ -2,7 +2,7 @@
 // status, solver outcomes) as JSON on stdout or into a file.
 //   rigrecon-logstat LOG [--json OUT.json] [--channel-prefix P] [--channel-suffix S]
 // Exit 0; 1 when the log is damaged (the summary covers the valid events; "log_damage" says what was skipped);
-// 2 when it cannot be read.
+// 2 when it cannot be read or holds no valid event at all (not an lcm-log).
 #include <cstdio>
 
 #include <CLI/CLI.hpp>
@@ -28,6 +28,11 @@ int main(int argc, char** argv) {
   }
   try {
     const rigrecon::monitor::LogSummary summary = rigrecon::monitor::SummarizeLog(log, names);
+    if (summary.log.NotALog()) {
+      std::fprintf(stderr, "rigrecon-logstat: error: %s: not an lcm-log (no valid event; %s)\n", log.c_str(),
+                   summary.log.Describe().c_str());
+      return 2;
+    }
     const std::string text = rigrecon::monitor::LogSummaryToJson(summary);
     if (json_out.empty()) std::fputs(text.c_str(), stdout);
     else rigrecon::io::WriteTextFile(json_out, text);

@@ -10,22 +10,31 @@
 #include "io/json_util.h"
 #include "io/observations.h"
 #include "refplane/refplane_alignment.h"
+#include "refplane/refplane_calibration.h"
 #include "refplane/refplane_geometry.h"
+#include "refplane/refplane_reference.h"
 #include "refplane/refplane_refinement.h"
 #include "refplane/refplane_result_io.h"
+#include "refplane/refplane_vanishing_io.h"
 
 namespace rigrecon::refplane {
 
-// --metric: K_j comes from the observations file. R_j is not in that file, so it is taken from the reference
-// square itself (the common case: the reference is an AprilTag, whose corners form a square): with K known the
-// homography of the square gives R_camera_square (refplane_geometry.h RotationFromSquare; sign: square in front). The
-// metric frame is then the square's frame (libapriltag corner order: x towards corner 1-from-0, y towards
-// corner 0-from-3, z into the tag), centred on the square, its side = --reference-size. The linear method
-// then runs with p' = R^T K^-1 x (B.7) and the reference corners are ordinary points.
+// --metric: K_j comes from the observations file, R_j (R_camera_world) from one of
+//  - the reference's known geometry (refplane_reference.h): --reference-geometry gives the plane coordinates of
+//    the four reference points (any quadrilateral), else they are a square tag of side --reference-size
+//    (libapriltag corner order). With K known each view's homography of the reference gives its pose; the
+//    images are checked against the declared geometry (exit 2 naming the reference when they contradict it).
+//    The world frame is the reference's plane frame (for a tag: x towards corner 1 from 0, y towards corner 0
+//    from 3, z = x cross y), its unit the geometry's; the gauge puts the reconstructed reference points on the
+//    declared ones (least-squares scale and translation).
+//  - --vanishing-points VP.json (refplane_vanishing_io.h): K_j and R_j from three orthogonal directions per view
+//    (refplane_calibration.h; intrinsics per view unless --constant-intrinsics); the world frame is the
+//    directions' frame, centred on the points, RMS radius 1 (the images give no scale).
+// The linear method then runs with p' = R^T K^-1 x (B.7) and the reference points are ordinary points.
 int RunSolveCommand(const SolveCommandArgs& a) {
   const io::Observations obs = io::ReadObservations(a.in);
   const std::array<std::string, 4> reference = ParseReferenceIds(a.reference);
-  std::vector<View> views = ViewsFromObservations(obs, a.metric);
+  std::vector<View> views = ViewsFromObservations(obs, a.metric && a.vanishing_points.empty());
   RefPlaneOptions o;
   if (a.path == "dense") {
     o.path = SolverPath::kDense;
@@ -44,20 +53,24 @@ int RunSolveCommand(const SolveCommandArgs& a) {
   if (a.unit_rays) o.weighting = Weighting::kUnitRays;
   o.pixel_sigma = a.sigma;
   if (a.max_predicted_error > 0) o.max_predicted_error = a.max_predicted_error;
-  if (a.metric) {
+  if (!a.vanishing_points.empty()) {
+    // K and R from the vanishing points (metric mode implied).
+    VanishingCalibrationOptions vo;
+    vo.intrinsics = a.constant_intrinsics ? IntrinsicsMode::kConstantJoint : IntrinsicsMode::kPerView;
+    const std::vector<VanishingPoints> vps = MatchVanishingPoints(views, ReadVanishingPoints(a.vanishing_points),
+                                                                  a.vanishing_points);
+    const VanishingCalibration cal = CalibrateViewsFromVanishingPoints(views, vps, reference, vo);
+    if (!cal.ok()) throw InputError(a.vanishing_points + ": " + cal.message);
+    views = cal.views;
     o.metric = true;
+  } else if (a.metric) {
+    o.metric = true;
+    const ReferenceGeometry g =
+        a.reference_geometry.empty() ? SquareReference(a.reference_size) : ParseReferenceGeometry(a.reference_geometry);
+    const ReferenceCalibration cal = CalibrateFromReference(&views, reference, g, a.reference_tolerance);
+    if (!cal.ok) throw InputError(cal.message);
     o.metric_reference_side = a.reference_size;
-    for (View& v : views) {
-      std::array<Eigen::Vector2d, 4> x;
-      bool all = true;
-      for (int k = 0; k < 4 && all; ++k) {
-        auto it = v.points.find(reference[k]);
-        all = it != v.points.end();
-        if (all) x[k] = it->second;
-      }
-      if (!all) continue;  // no R: the solver drops the view (listed in dropped_views)
-      if (auto r = RotationFromSquare(*v.K, x)) v.R_camera_world = *r;
-    }
+    o.reference_world = ReferenceWorldPoints(g);
   }
   o.Check();
   RefPlaneSolver solver(o);
@@ -148,6 +161,15 @@ void RegisterSolveCommand(CLI::App& app) {
   sub->add_option("--out", args->out, "result JSON (rigrecon.refplane_result/1)")->required();
   sub->add_flag("--metric", args->metric, "metric mode: K from the observations, R from the reference square");
   sub->add_option("--reference-size", args->reference_size, "metric: side of the reference square (world units)");
+  sub->add_option("--reference-geometry", args->reference_geometry,
+                  "metric: plane coordinates x0,y0,x1,y1,x2,y2,x3,y3 of the 4 reference points (any quadrilateral)");
+  sub->add_option("--reference-tolerance", args->reference_tolerance,
+                  "metric: refuse when the images contradict the reference geometry by more than this (default 0.05)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--vanishing-points", args->vanishing_points,
+                  "metric: K and R per view from vanishing points (rigrecon.vanishing_points/1, docs/formats.md)");
+  sub->add_flag("--constant-intrinsics", args->constant_intrinsics,
+                "with --vanishing-points: one K for all views (joint least squares)");
   sub->add_flag("--refine", args->refine, "bundle adjustment of the linear result (Ceres)");
   sub->add_option("--path", args->path, "null-space solver: auto | dense | sparse");
   sub->add_option("--near-plane", args->near_plane, "near-plane points: iterative | threshold | none");
@@ -155,7 +177,7 @@ void RegisterSolveCommand(CLI::App& app) {
   sub->add_option("--sigma", args->sigma, "pixel noise (px) the status assumes; 0: estimated from the residuals")
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--max-predicted-error", args->max_predicted_error,
-                  "ILL_CONDITIONED above this predicted relative 3-D error (docs/math.md B.11; default 0.05)")
+                  "ILL_CONDITIONED above this predicted relative 3-D error (docs/math.md B.11; default 0.1)")
       ->check(CLI::PositiveNumber);
   sub->callback([args] { SetExitCodeOfLastCommand(RunSolveCommand(*args)); });
 }

@@ -1,5 +1,6 @@
 // Subcommands of the batch tools (tools/solve, tools/eval pick them up through target rigrecon::refplane_cli):
 //   rigrecon-solve refplane --in OBS.json --reference ID,ID,ID,ID|TAG --out RESULT.json [--metric] [--refine]
+//       [--reference-size S | --reference-geometry x0,y0,..,x3,y3] [--vanishing-points VP.json] [--sigma PX]
 //   rigrecon-eval  refplane --result RESULT.json --truth TRUTH.json [--alignment auto|projective|similarity]
 // Callbacks throw rigrecon::InputError for bad input (exit 2) and set exit code 1 when the final status (after
 // --refine when given, which runs whenever the linear result is finite and complete) is not OK or a requested
@@ -22,6 +23,10 @@ struct SolveCommandArgs {
   std::string in, reference, out;
   bool metric = false;        // K from the observations file; R_j from the reference square (see .cc)
   double reference_size = 1;  // metric: side of the reference square in world units
+  std::string reference_geometry;  // metric: "x0,y0,...,x3,y3" plane coordinates (overrides the square)
+  double reference_tolerance = 0.05;  // metric: CalibrateFromReference's max_inconsistency
+  std::string vanishing_points;    // VP.json: K and R from vanishing points (implies metric)
+  bool constant_intrinsics = false;
   bool refine = false;
   std::string path = "auto";  // auto | dense | sparse
   std::string near_plane = "iterative";  // none | iterative | threshold

@@ -5,6 +5,8 @@
 
 #include <Eigen/Dense>
 
+#include "refplane/refplane_reference.h"
+
 namespace rigrecon::refplane {
 
 Eigen::Matrix3d HartleyNormalization(const std::vector<Eigen::Vector2d>& x) {
@@ -136,30 +138,9 @@ VanishingPointCalibration CalibrateFromVanishingPoints(const Eigen::Vector3d& vx
 }
 
 std::optional<Eigen::Matrix3d> RotationFromSquare(const Eigen::Matrix3d& K, const std::array<Eigen::Vector2d, 4>& x) {
-  // DLT homography from the square's plane coordinates to the image (4 points, exact), then K^-1 H ~ [r1 r2 t].
-  const Eigen::Vector2d sq[4] = {{-1, 1}, {1, 1}, {1, -1}, {-1, -1}};
-  const Eigen::Matrix3d t = HartleyNormalization({x[0], x[1], x[2], x[3]});
-  Eigen::Matrix<double, 8, 9> a;
-  for (int k = 0; k < 4; ++k) {
-    const Eigen::Vector3d p = t * x[k].homogeneous();
-    const Eigen::Vector3d q = sq[k].homogeneous();
-    a.row(2 * k) << 0, 0, 0, -p[2] * q.transpose(), p[1] * q.transpose();
-    a.row(2 * k + 1) << p[2] * q.transpose(), 0, 0, 0, -p[0] * q.transpose();
-  }
-  Eigen::JacobiSVD<Eigen::Matrix<double, 8, 9>> svd(a, Eigen::ComputeFullV);
-  const auto& sv = svd.singularValues();
-  if (!(sv[7] > 1e-9 * sv[0])) return std::nullopt;
-  const Eigen::Matrix<double, 9, 1> h = svd.matrixV().col(8);
-  Eigen::Matrix3d hn;
-  hn << h.segment<3>(0).transpose(), h.segment<3>(3).transpose(), h.segment<3>(6).transpose();
-  Eigen::Matrix3d m = K.inverse() * t.inverse() * hn;
-  const double scale = 0.5 * (m.col(0).norm() + m.col(1).norm());
-  if (!(scale > 0)) return std::nullopt;
-  m /= scale;
-  if (m(2, 2) < 0) m = -m;  // square in front: t_z > 0
-  Eigen::Matrix3d r;
-  r << m.col(0), m.col(1), m.col(0).cross(m.col(1));
-  return NearestRotation(r);
+  const ReferencePose pose = PoseFromReference(K, x, SquareReference(2.0));  // corners (+-1, +-1)
+  if (!pose.ok) return std::nullopt;
+  return pose.R_camera_world;
 }
 
 }  // namespace rigrecon::refplane

@@ -68,25 +68,6 @@ struct MetricResidual {
   }
 };
 
-double RmsAll(const RefPlaneResult& r, const std::vector<View>& views) {
-  double sum = 0;
-  int cnt = 0;
-  for (const ViewResult& v : r.views) {
-    for (const auto& [id, x] : views[v.input_index].points) {
-      Eigen::Vector4d xh;
-      if (auto it = r.points.find(id); it != r.points.end()) {
-        xh << it->second, 1.0;
-      } else if (auto jt = r.plane_points.find(id); jt != r.plane_points.end()) {
-        xh << jt->second, 0.0;
-      } else {
-        continue;
-      }
-      sum += (Dehomogenize(v.P * xh) - x).squaredNorm();
-      ++cnt;
-    }
-  }
-  return cnt > 0 ? std::sqrt(sum / cnt) : 0.0;
-}
 
 }  // namespace
 
@@ -297,7 +278,7 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
   out.rms_px_before_refine = s.rms_before_px;
   out.rms_px = ReprojectionRms(out, views);
   s.rms_after_px = out.rms_px;
-  s.rms_all_px = RmsAll(out, views);
+  s.rms_all_px = ReprojectionRms(out, views, /*include_reference=*/true);
   if (!(s.rms_after_px <= s.rms_before_px * (1 + 1e-9) + 1e-12) && !options.refine_reference_points) {
     s.message = "refinement did not lower the RMS (" + std::to_string(s.rms_before_px) + " -> " +
                 std::to_string(s.rms_after_px) + " px); linear result kept";

@@ -140,20 +140,25 @@ Eigen::Vector3d Project(const Eigen::Matrix3d& h, const Eigen::Vector4d& x, cons
   return h * (x.head<3>() - x[3] * q);
 }
 
-double EstimateRms(const Problem& pb, const Estimate& e, std::vector<double>* per_view = nullptr) {
+// skip: points left out of the RMS (metric mode: the reference points, which are in S there).
+double EstimateRms(const Problem& pb, const Estimate& e, std::vector<double>* per_view = nullptr,
+                   const std::vector<bool>* skip = nullptr) {
   double sum = 0;
   int cnt = 0;
   if (per_view != nullptr) per_view->assign(pb.views.size(), 0.0);
   for (size_t j = 0; j < pb.views.size(); ++j) {
     double vs = 0;
+    int vc = 0;
     for (const Obs& o : pb.views[j].obs) {
+      if (skip != nullptr && (*skip)[o.point]) continue;
+      ++vc;
       const Eigen::Vector3d y = Project(pb.views[j].H, e.X[o.point], e.Q[j]);
       const double d2 = (Dehomogenize(y) - o.px).squaredNorm();
       vs += std::isfinite(d2) ? d2 : 1e300;
     }
     sum += vs;
-    cnt += static_cast<int>(pb.views[j].obs.size());
-    if (per_view != nullptr && !pb.views[j].obs.empty()) (*per_view)[j] = std::sqrt(vs / pb.views[j].obs.size());
+    cnt += vc;
+    if (per_view != nullptr && vc > 0) (*per_view)[j] = std::sqrt(vs / vc);
   }
   return cnt > 0 ? std::sqrt(sum / cnt) : 0.0;
 }
@@ -413,6 +418,23 @@ class Core {
     for (int i = 0; i < n_all; ++i) {
       if (compact[i] >= 0) continue;
       const auto& po = pb_.point_obs[i];
+      if (opt_.metric) {
+        // Metric mode: the "plane" is the plane at infinity, a near-plane point is a far one; it is finite.
+        // Least-squares intersection of its rays: sum (I - d d^T) X = sum (I - d d^T) Q_j (d unit rays).
+        Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d b = Eigen::Vector3d::Zero();
+        for (const auto& [j, k] : po) {
+          const Eigen::Vector3d& d = pb_.views[j].obs[k].ray;
+          const Eigen::Matrix3d proj = Eigen::Matrix3d::Identity() - d * d.transpose();
+          a += proj;
+          b += proj * e->Q[j];
+        }
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(a);
+        if (eig.eigenvalues()[0] > 1e-12 * eig.eigenvalues()[2]) {
+          e->X[i] << a.ldlt().solve(b), 1.0;
+          continue;
+        }
+      }
       if (opt_.off_plane == OffPlaneReconstruction::kEq17) {
         Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
         for (const auto& [j, k] : po) c += pb_.views[j].obs[k].ray * pb_.views[j].obs[k].ray.transpose();
@@ -760,7 +782,19 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
     }
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     double scale = 1;
-    if (refs.size() == 4) {
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // world position of c
+    if (refs.size() == 4 && opt.reference_world) {
+      // Least squares s, t with s X_k + t = W_k: s = sum (X_k - mean X).(W_k - mean W) / sum |X_k - mean X|^2.
+      Eigen::Vector3d wc = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 4; ++k) c += e.X[refs[k]].head<3>() / 4.0, wc += (*opt.reference_world)[k] / 4.0;
+      double num = 0, den = 0;
+      for (int k = 0; k < 4; ++k) {
+        num += (e.X[refs[k]].head<3>() - c).dot((*opt.reference_world)[k] - wc);
+        den += (e.X[refs[k]].head<3>() - c).squaredNorm();
+      }
+      scale = den > 0 ? num / den : 1.0;
+      origin = wc;
+    } else if (refs.size() == 4) {
       for (int i : refs) c += e.X[i].head<3>() / 4.0;
       double side = 0;
       for (int k = 0; k < 4; ++k) side += (e.X[refs[k]].head<3>() - e.X[refs[(k + 1) % 4]].head<3>()).norm() / 4.0;
@@ -779,13 +813,16 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
       scale = r2 > 0 ? 1.0 / std::sqrt(r2 / std::max(cnt, 1)) : 1.0;
     }
     for (int i = 0; i < n; ++i)
-      if (e.X[i][3] != 0) e.X[i].head<3>() = scale * (e.X[i].head<3>() / e.X[i][3] - c), e.X[i][3] = 1;
-    for (auto& q : e.Q) q = scale * (q - c);
+      if (e.X[i][3] != 0) e.X[i].head<3>() = scale * (e.X[i].head<3>() / e.X[i][3] - c) + origin, e.X[i][3] = 1;
+    for (auto& q : e.Q) q = scale * (q - c) + origin;
   }
 
   // 7. Output.
   std::vector<double> per_view;
-  res.rms_px = EstimateRms(pb, e, &per_view);
+  std::vector<bool> is_reference(n, false);
+  for (const auto& id : reference)
+    if (auto it = point_index.find(id); it != point_index.end()) is_reference[it->second] = true;
+  res.rms_px = EstimateRms(pb, e, &per_view, &is_reference);
   res.rms_px_unit_rays = e.rms_unit_rays;
   for (int i = 0; i < n; ++i) {
     const std::string& id = pb.point_ids[i];
@@ -889,13 +926,18 @@ RefPlaneResult SolveRefPlane(const std::vector<View>& views, const std::array<st
 }
 
 double ReprojectionRms(const RefPlaneResult& result, const std::vector<View>& views) {
-  const std::set<std::string> refs(result.reference.begin(), result.reference.end());
+  return ReprojectionRms(result, views, /*include_reference=*/false);
+}
+
+double ReprojectionRms(const RefPlaneResult& result, const std::vector<View>& views, bool include_reference) {
+  std::set<std::string> refs;
+  if (!include_reference) refs.insert(result.reference.begin(), result.reference.end());
   double sum = 0;
   int cnt = 0;
   for (const ViewResult& v : result.views) {
     if (v.input_index < 0 || v.input_index >= static_cast<int>(views.size())) continue;
     for (const auto& [id, x] : views[v.input_index].points) {
-      if (result.frame_kind == FrameKind::kProjective && refs.count(id)) continue;
+      if (refs.count(id)) continue;  // non-reference observations, both modes (B.4)
       Eigen::Vector4d xh;
       if (auto it = result.points.find(id); it != result.points.end()) {
         xh << it->second, 1.0;

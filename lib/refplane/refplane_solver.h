@@ -40,7 +40,11 @@
 //
 // Metric mode (Sec 3.3-3.4, B.7): with K_j and R_j (R_camera_world) known, H_j = K_j R_j is the infinite
 // homography, p' = R_j^T K_j^-1 x and the same null space gives a metric reconstruction up to scale and
-// translation; cameras K_j R_j [I | -C_j]. The reference points are then ordinary points.
+// translation; cameras K_j R_j [I | -C_j]. The reference points are then ordinary points (in S, but not in
+// rms_px, which is over the non-reference observations in both modes). Near-plane points (low parallax w.r.t.
+// the plane at infinity: far points) are excluded from S as in projective mode and triangulated as finite
+// points with the recovered centres (Sec 5's separate reconstruction; at infinity only when their rays are
+// exactly parallel). A view that sees only the reference keeps its place: it has 4 points and its R.
 //
 // Nothing in Solve() throws: every degenerate input is a Status (STYLE.md). Options::Check() throws
 // rigrecon::InputError for bad options (call it at the boundary).
@@ -122,6 +126,10 @@ struct RefPlaneOptions {
   // their mean side length (1-2, 2-3, 3-4, 4-1) scaled to this value (world units); otherwise the centroid of
   // all points is the origin and their RMS radius 1.
   double metric_reference_side = 1.0;
+  // Metric gauge from a known reference geometry (refplane_reference.h): world coordinates of the four reference
+  // points; when set and the four are reconstructed, the least-squares scale and translation that put them there
+  // (rotation: the R_camera_world of the views, e.g. from the same geometry). Replaces metric_reference_side.
+  std::optional<std::array<Eigen::Vector3d, 4>> reference_world;
 
   Weighting weighting = Weighting::kReprojection;
   int reweight_max_iterations = 10;      // re-solves after the first (kReprojection)
@@ -167,7 +175,7 @@ struct RefPlaneOptions {
   // pixel_sigma when > 0, else estimated from the residual (rms * sqrt(2N / (2N - 3(n+m) + 4))). Relative to
   // the RMS spread of points and centres; first order, so it is a lower bound near a critical configuration.
   double pixel_sigma = 0;              // px per coordinate; 0: estimate from the residual
-  double max_predicted_error = 0.05;
+  double max_predicted_error = 0.1;
   // false: skip the Jacobian factorisation (one more null-space solve of the same pattern) and the test; for
   // measuring its cost (bench/refplane_sparse). predicted_error is then 0.
   bool predict_error = true;
@@ -272,7 +280,8 @@ struct RefPlaneResult {
   double max_predicted_error = 0;     // the limit the status was judged against (Options::max_predicted_error)
   std::vector<double> jacobian_singular_values;
   std::map<std::string, double> parallax_px; // B.5 parallax of every used point
-  double rms_px = 0;                         // RMS reprojection error over non-reference observations (B.4)
+  double rms_px = 0;                         // RMS reprojection error over non-reference observations (B.4),
+                                             // both modes (metric: the reference points are in S, not in rms_px)
   double rms_px_unit_rays = 0;               // RMS of the first (unit-ray) solve
   bool refined = false;                      // bundle adjustment applied (refplane_refinement.h)
   double rms_px_before_refine = 0;           // rms_px of the linear solution
@@ -310,7 +319,9 @@ class RefPlaneSolver {
 RefPlaneResult SolveRefPlane(const std::vector<View>& views, const std::array<std::string, 4>& reference,
                              const RefPlaneOptions& options = {});
 
-// RMS reprojection error (px) of `result` against the non-reference observations of `views` (B.4).
+// RMS reprojection error (px) of `result` against the non-reference observations of `views` (B.4), both modes.
 double ReprojectionRms(const RefPlaneResult& result, const std::vector<View>& views);
+// The same over every observation the result explains when include_reference (the reference points too).
+double ReprojectionRms(const RefPlaneResult& result, const std::vector<View>& views, bool include_reference);
 
 }  // namespace rigrecon::refplane

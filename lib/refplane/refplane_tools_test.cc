@@ -142,6 +142,63 @@ TEST_F(Binaries, SolveAndEvalProjectiveAndMetric) {
   EXPECT_EQ(io::ParseJson(io::ReadTextFile(ev), "eval")["alignment"], "similarity");
 }
 
+TEST_F(Binaries, MetricFromReferenceGeometryAndFromVanishingPoints) {
+  RandomSceneOptions so;
+  so.seed = 55;
+  so.num_points = 20;
+  so.num_views = 6;
+  const Scene s = RandomScene(so);
+  const std::string obs = (dir_ / "obs.json").string(), truth = (dir_ / "truth.json").string();
+  const std::string out = (dir_ / "result.json").string(), ev = (dir_ / "eval.json").string();
+  WriteScene(s, obs, truth);
+  // The reference square +-3 declared as the measured quadrilateral it is: exact, in the world frame.
+  ASSERT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --metric " +
+                "--reference-geometry=-3,-3,3,-3,3,3,-3,3 --out " + out), 0) << Log();
+  const RefPlaneResult r = ReadRefPlaneResult(out);
+  EXPECT_EQ(r.frame_kind, FrameKind::kMetric);
+  for (const auto& [id, x] : s.points) {
+    if (id.rfind("p:", 0) == 0 && r.points.count(id)) EXPECT_LT((r.points.at(id) - x).norm(), 1e-6) << id;
+  }
+  // Declared as a 6 x 3 rectangle: the images contradict it, exit 2 naming the reference.
+  EXPECT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --metric " +
+                "--reference-geometry=-3,-1.5,3,-1.5,3,1.5,-3,1.5 --out " + out), 2) << Log();
+  EXPECT_NE(Log().find("reference 20:0,20:1,20:2,20:3"), std::string::npos) << Log();
+  // Vanishing points: the images of the world axes K R e_a per view, x as a point, y and z as line segments.
+  io::Json vp;
+  vp["format"] = "rigrecon.vanishing_points/1";
+  vp["views"] = io::Json::array();
+  for (size_t j = 0; j < s.views.size(); ++j) {
+    const Eigen::Matrix<double, 3, 4> P = s.cameras[j].P();
+    io::Json v;
+    v["camera"] = s.views[j].camera;
+    v["utime"] = s.views[j].utime;
+    v["x"] = io::VectorToJson(Eigen::Vector3d(P.col(0)));
+    for (const char* axis : {"y", "z"}) {
+      const Eigen::Vector3d dir = std::string(axis) == "y" ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+      io::Json segs = io::Json::array();
+      for (const Eigen::Vector3d& base : {Eigen::Vector3d(0, 0, 0.5), Eigen::Vector3d(1, -1, 1), Eigen::Vector3d(-1, 1, 1.5)}) {
+        const Eigen::Vector3d a = P * base.homogeneous(), b = P * (base + dir).homogeneous();
+        segs.push_back({io::VectorToJson(Eigen::Vector2d(a.head<2>() / a[2])), io::VectorToJson(Eigen::Vector2d(b.head<2>() / b[2]))});
+      }
+      v["lines"][axis] = segs;
+    }
+    vp["views"].push_back(v);
+  }
+  const std::string vpf = (dir_ / "vp.json").string();
+  io::WriteTextFile(vpf, vp.dump(1));
+  ASSERT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --vanishing-points " + vpf +
+                " --out " + out), 0) << Log();
+  EXPECT_EQ(ReadRefPlaneResult(out).frame_kind, FrameKind::kMetric);
+  ASSERT_EQ(Run(bin_ + "rigrecon-eval refplane --result " + out + " --truth " + truth + " --json " + ev +
+                " --max-rel 1e-6"), 0) << Log();
+  // A view missing from the file is an input error naming it.
+  vp["views"].erase(vp["views"].begin());
+  io::WriteTextFile(vpf, vp.dump(1));
+  EXPECT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --vanishing-points " + vpf +
+                " --out " + out), 2) << Log();
+  EXPECT_NE(Log().find("no vanishing points for view"), std::string::npos) << Log();
+}
+
 TEST_F(Binaries, UnsolvableInputExitsOne) {
   RandomSceneOptions so;
   so.seed = 53;

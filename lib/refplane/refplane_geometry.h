@@ -24,6 +24,9 @@ Eigen::Matrix3d HartleyNormalization(const std::vector<Eigen::Vector2d>& x);
 // Rows [a^T; b^T] of an orthonormal basis of d^perp (|d| = 1). For any v: |rows v| = |d x v|.
 Eigen::Matrix<double, 2, 3> RayComplementRows(const Eigen::Vector3d& d);
 
+// The rotation closest to m in the Frobenius norm (SVD U diag(1, 1, det(U V^T)) V^T).
+Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m);
+
 inline Eigen::Vector2d Dehomogenize(const Eigen::Vector3d& x) { return x.head<2>() / x[2]; }
 
 // Zero skew, square pixels: K = [f 0 u0; 0 f v0; 0 0 1] and R = R_camera_world from the images of the world

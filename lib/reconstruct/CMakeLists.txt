@@ -3,7 +3,7 @@ rigrecon_add_library(reconstruct
   SOURCES continuity.cc input_timeline.cc keyframes.cc sliding_window.cc solver_inputs.cc merge_policy.cc trajectory.cc
           solve_worker.cc solve_queue.cc messages.cc result_json.cc reconstructor.cc service.cc
   DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes rigrecon::linalg
-       rigrecon::planar Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+       rigrecon::planar rigrecon::refplane Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 
 # The real solvers (lib/planar, lib/refplane) behind the solvers.h seam.
 rigrecon_add_library(reconstruct_solvers SOURCES real_solvers.cc

@@ -73,16 +73,20 @@ refplane_t RefplaneMessage(const RefplaneEstimate& r, int64_t utime, int64_t seq
   refplane_t msg{};
   msg.utime = utime;
   msg.seq = seq;
-  msg.status = r.status;
-  msg.status_name = r.status_name;
+  msg.status = static_cast<int32_t>(r.status);  // refplane_t.lcm: refplane::Status as integer
+  msg.status_name = r.status_name();
   msg.message = r.message;
-  msg.frame_kind = r.frame_kind;
-  for (const auto& [id, x] : r.points) {
+  msg.frame_kind = refplane::FrameKindName(r.frame_kind);
+  // Off-plane points, then the plane points (x, y, w) as their finite representative (an id in both: the
+  // off-plane one).
+  std::map<std::string, Eigen::Vector3d> points = r.points;
+  for (const auto& [id, x] : r.plane_points) points.emplace(id, x);
+  for (const auto& [id, x] : points) {
     msg.point_ids.push_back(id);
     msg.points.push_back({x.x(), x.y(), x.z()});
   }
   msg.num_points = static_cast<int32_t>(msg.point_ids.size());
-  for (const RefplaneView& v : r.views) {
+  for (const refplane::ViewResult& v : r.views) {
     refplane_view_t rv{};
     rv.utime = v.utime;
     rv.seq = msg.seq;
@@ -98,7 +102,7 @@ refplane_t RefplaneMessage(const RefplaneEstimate& r, int64_t utime, int64_t seq
   msg.rms_px = r.rms_px;
   msg.excluded_ids = r.excluded_points;
   msg.num_excluded = static_cast<int32_t>(msg.excluded_ids.size());
-  msg.solve_time_ms = zero_times ? 0.0 : r.solve_time_ms;
+  msg.solve_time_ms = zero_times ? 0.0 : r.timings.total_ms;
   return msg;
 }
 

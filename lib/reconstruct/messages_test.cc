@@ -75,19 +75,28 @@ TEST(Messages, PlanarMotion) {
 
 TEST(Messages, Refplane) {
   RefplaneEstimate r;
-  r.status = 6;
-  r.status_name = "ILL_CONDITIONED";
+  r.status = refplane::Status::kIllConditioned;
   r.points["10:0"] = Eigen::Vector3d(1, 2, 3);
-  r.views.push_back({"cam0", 77, Eigen::Vector3d(4, 5, 6), Eigen::Matrix<double, 3, 4>::Identity()});
+  r.plane_points["10:2"] = Eigen::Vector3d(0, 1, 0);
+  refplane::ViewResult v;
+  v.camera = "cam0";
+  v.utime = 77;
+  v.center = Eigen::Vector3d(4, 5, 6);
+  v.P = Eigen::Matrix<double, 3, 4>::Identity();
+  r.views.push_back(v);
   r.excluded_points = {"10:1"};
   r.singular_value_ratio = 2.5;
-  r.solve_time_ms = 9;
+  r.timings.total_ms = 9;
   const refplane_t m = RefplaneMessage(r, 123, 4, false);
   EXPECT_EQ(m.utime, 123);
-  EXPECT_EQ(m.status, 6);
+  EXPECT_EQ(m.status, 7);  // refplane::Status::kIllConditioned
   EXPECT_EQ(m.status_name, "ILL_CONDITIONED");
-  ASSERT_EQ(m.num_points, 1);
+  EXPECT_EQ(m.frame_kind, "projective");
+  ASSERT_EQ(m.num_points, 2);  // the plane point too
+  EXPECT_EQ(m.point_ids[0], "10:0");
   EXPECT_EQ(m.points[0][1], 2);
+  EXPECT_EQ(m.point_ids[1], "10:2");
+  EXPECT_EQ(m.points[1][1], 1);
   ASSERT_EQ(m.num_views, 1);
   EXPECT_EQ(m.views[0].seq, 4);
   EXPECT_EQ(m.views[0].center[2], 6);

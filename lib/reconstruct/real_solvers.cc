@@ -43,20 +43,7 @@ class RotherCarlssonSolver : public RefplaneSolver {
     }
     std::array<std::string, 4> ref;
     for (std::size_t i = 0; i < 4 && i < reference.size(); ++i) ref[i] = reference[i];
-    const refplane::RefPlaneResult r = solver_.Solve(views, ref);
-    RefplaneEstimate e;
-    e.status = static_cast<int>(r.status);
-    e.status_name = r.status_name();
-    e.message = r.message;
-    e.frame_kind = refplane::FrameKindName(r.frame_kind);
-    e.points = r.points;
-    for (const auto& [id, x] : r.plane_points) e.points.emplace(id, x);  // (x, y, w): the finite representative
-    for (const auto& v : r.views) e.views.push_back({v.camera, v.utime, v.center, v.P});
-    e.singular_value_ratio = r.singular_value_ratio;
-    e.rms_px = r.rms_px;
-    e.excluded_points = r.excluded_points;
-    e.solve_time_ms = r.timings.total_ms;
-    return e;
+    return solver_.Solve(views, ref);
   }
 
  private:

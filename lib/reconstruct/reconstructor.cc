@@ -312,8 +312,7 @@ void Reconstructor::ExecuteRefplane(RefplaneJob* job) {
   RefplaneEstimate& r = job->estimate;
   const io::Observations& obs = job->input.obs;
   if (obs.frames.size() < 2) {
-    r.status = -1;
-    r.status_name = "NOT_ENOUGH_VIEWS";
+    r.status = r.linear_status = refplane::Status::kTooFewViews;
     r.message = std::to_string(obs.frames.size()) + " camera(s) see the reference tag " +
                 std::to_string(job->reference_id) + "; need 2";
   } else {
@@ -327,7 +326,7 @@ void Reconstructor::CompleteRefplane(RefplaneJob* job) {
   ++stats_.refplane_solves;
   if (r.ok()) ++stats_.refplane_ok;
   stats_.refplane_ms.push_back(job->prepare_ms + job->execute_ms);
-  last_refplane_status_ = r.status_name;
+  last_refplane_status_ = r.status_name();
   sink_->OnRefplane(RefplaneMessage(r, job->utime, refplane_seq_++, options_.deterministic));
 }
 

@@ -14,6 +14,7 @@
 
 #include "io/observations.h"
 #include "planar/planar_pipeline.h"
+#include "refplane/refplane_solver.h"
 
 namespace rigrecon::reconstruct {
 
@@ -27,33 +28,15 @@ class PlanarSolver {
   virtual planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) = 0;
 };
 
-struct RefplaneView {
-  std::string camera;
-  int64_t utime = 0;
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  Eigen::Matrix<double, 3, 4> P = Eigen::Matrix<double, 3, 4>::Zero();
-};
-
-// A reference-plane solution in the rigrecon.refplane_result/1 layout.
-struct RefplaneEstimate {
-  int status = 0;
-  std::string status_name = "OK";
-  std::string message;
-  std::string frame_kind = "projective";
-  std::map<std::string, Eigen::Vector3d> points;
-  std::vector<RefplaneView> views;
-  double singular_value_ratio = 0;
-  double rms_px = 0;
-  std::vector<std::string> excluded_points;
-  double solve_time_ms = 0;
-
-  bool ok() const { return status == 0; }
-};
+// Reference-plane: lib/refplane's own result (one type, docs/architecture.md; the message builder in
+// messages.cc merges its plane points into the published points).
+using RefplaneEstimate = refplane::RefPlaneResult;
 
 class RefplaneSolver {
  public:
   virtual ~RefplaneSolver() = default;
-  // `obs`: one frame per view; `reference`: the 4 reference point ids. Never throws for degenerate data.
+  // `obs`: one frame per view; `reference`: the 4 reference point ids. Never throws for degenerate data:
+  // returns a status (refplane::RefPlaneResult::ok()).
   virtual RefplaneEstimate Solve(const io::Observations& obs, const std::vector<std::string>& reference) = 0;
 };
 

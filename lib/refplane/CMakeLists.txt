@@ -16,3 +16,4 @@ rigrecon_add_test(refplane_calibration_test SOURCES refplane_calibration_test.cc
 rigrecon_add_test(refplane_tools_test SOURCES refplane_tools_test.cc DEPS rigrecon::refplane_cli rigrecon::refplane)
 rigrecon_add_test(refplane_status_test SOURCES refplane_status_test.cc DEPS rigrecon::refplane)
 rigrecon_add_test(refplane_reference_test SOURCES refplane_reference_test.cc DEPS rigrecon::refplane)
+rigrecon_add_test(refplane_solver_steps_test SOURCES refplane_solver_steps_test.cc DEPS rigrecon::refplane)

@@ -95,7 +95,7 @@ int Common(const View& a, const View& b) {
 
 std::optional<Eigen::Matrix3d> JointIntrinsicsFromVanishingPoints(const std::vector<VanishingPoints>& vps) {
   if (vps.empty()) return std::nullopt;
-  // Same constraints as CalibrateFromVanishingPoints (MATH B.7), stacked over the views in one image scaling
+  // Same constraints as CalibrateFromVanishingPoints (docs/math.md §B.7), stacked over the views in one image scaling
   // (a similarity keeps the zero-skew square-pixel form of w).
   const double s = CommonScale(vps);
   const Eigen::Matrix3d sc = Eigen::Vector3d(1 / s, 1 / s, 1).asDiagonal();

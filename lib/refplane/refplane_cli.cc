@@ -189,7 +189,7 @@ void RegisterSolveCommand(CLI::App& app) {
 
 void RegisterEvalCommand(CLI::App& app) {
   auto args = std::make_shared<EvalCommandArgs>();
-  CLI::App* sub = app.add_subcommand("refplane", "score a reference-plane result against ground truth (MATH B.9)");
+  CLI::App* sub = app.add_subcommand("refplane", "score a reference-plane result against ground truth (docs/math.md §B.9)");
   SetCliExample(*sub, "rigrecon-eval refplane --result R.json --truth demo-out/groundtruth.json");
   sub->add_option("--result", args->result, "result JSON (rigrecon.refplane_result/1)")->required();
   sub->add_option("--truth", args->truth, "ground truth JSON (rigrecon.groundtruth/1): world_points, cameras")->required();

@@ -1,4 +1,4 @@
-// Degenerate and insufficient inputs return their status (Sec 5, MATH B.10), points on the reference plane
+// Degenerate and insufficient inputs return their status (Sec 5, docs/math.md §B.10), points on the reference plane
 // (B.5), the normalisations of B.6, and the sparse solver's symbolic-analysis cache.
 #include <gtest/gtest.h>
 
@@ -204,7 +204,7 @@ TEST(RefPlaneNearPlane, PointsOnThePlaneAddNullVectorsWithoutExclusion) {
   const RefPlaneResult r = SolveRefPlane(s.views, s.reference, NoExclusion());
   EXPECT_EQ(r.status, Status::kCriticalConfiguration) << r.message;
   // Eq 18: one null vector per on-plane point, and the true solution is no longer a null vector (3 + 3, not the
-  // 4 + 3 of MATH B.5).
+  // 4 + 3 of docs/math.md §B.5).
   EXPECT_EQ(r.null_space_dimension, 3 + 3);
   EXPECT_NE(r.message.find("no parallax"), std::string::npos) << r.message;
   // A single on-plane point leaves the generic dimension 4 but a spurious solution: still not OK.

@@ -115,7 +115,7 @@ VanishingPointCalibration CalibrateFromVanishingPoints(const Eigen::Vector3d& vx
   if (!(s > 0)) s = 1.0;
   const Eigen::Matrix3d sc = Eigen::Vector3d(1 / s, 1 / s, 1).asDiagonal();
   const Eigen::Vector3d v[3] = {(sc * vx).normalized(), (sc * vy).normalized(), (sc * vz).normalized()};
-  // v_a^T w v_b = 0 for (a,b) = (x,y), (x,z), (y,z); unknowns (w11, w13, w23, w33) (MATH B.7).
+  // v_a^T w v_b = 0 for (a,b) = (x,y), (x,z), (y,z); unknowns (w11, w13, w23, w33) (docs/math.md §B.7).
   Eigen::Matrix<double, 3, 4> a;
   const int pairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
   for (int r = 0; r < 3; ++r) {

@@ -1,6 +1,6 @@
-// Small projective-geometry pieces of the reference-plane method: the basis homography (Eq 23, MATH B.1),
+// Small projective-geometry pieces of the reference-plane method: the basis homography (Eq 23, docs/math.md §B.1),
 // the two residual rows of a ray (B.2), the camera calibration and rotation from three orthogonal vanishing
-// points (Secs 3.3-3.4, MATH B.7) and the rotation of a camera from the image of a square with K known.
+// points (Secs 3.3-3.4, docs/math.md §B.7) and the rotation of a camera from the image of a square with K known.
 #pragma once
 
 #include <array>
@@ -30,7 +30,7 @@ Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m);
 inline Eigen::Vector2d Dehomogenize(const Eigen::Vector3d& x) { return x.head<2>() / x[2]; }
 
 // Zero skew, square pixels: K = [f 0 u0; 0 f v0; 0 0 1] and R = R_camera_world from the images of the world
-// x, y, z directions (homogeneous vanishing points, MATH B.7). The columns of R are K^-1 v_a normalised; the
+// x, y, z directions (homogeneous vanishing points, docs/math.md §B.7). The columns of R are K^-1 v_a normalised; the
 // vanishing points fix them only up to sign (4 proper choices given the labels). The sign is taken from the
 // signed v_a, unless `R_hint` is given: then the proper choice closest to it (Frobenius) is returned.
 struct VanishingPointCalibration {

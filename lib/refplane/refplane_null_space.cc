@@ -89,7 +89,7 @@ NullSpaceSolution DenseNullSpace(const NullSpaceProblem& problem, int num_singul
   // Right singular vectors of S (n_unknowns of them, singular values padded with zeros when S has fewer rows),
   // by Jacobi SVD. Not Eigen 3.4's BDCSVD: it read out of bounds (BDCSVD::perturbCol0, found by ASan) on a
   // nearly exactly rank-deficient S. Not the eigen-decomposition of S^T S either: it resolves singular values
-  // only down to ~1e-8 sigma_1, so sigma_5 / sigma_4 (MATH B.6) of a noise-free near-critical band came out ~1.
+  // only down to ~1e-8 sigma_1, so sigma_5 / sigma_4 (docs/math.md §B.6) of a noise-free near-critical band came out ~1.
   Eigen::VectorXd sv = Eigen::VectorXd::Zero(n_unknowns);  // descending
   linalg::Svd svd = linalg::JacobiSvd(s, Eigen::ComputeFullV);
   sv.head(svd.singular_values.size()) = svd.singular_values;

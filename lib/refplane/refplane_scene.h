@@ -48,7 +48,7 @@ struct RandomSceneOptions {
 };
 Scene RandomScene(const RandomSceneOptions& options);
 
-enum class PaperSequence { kCircle, kTranslation };  // CIR, TRA (MATH C.3)
+enum class PaperSequence { kCircle, kTranslation };  // CIR, TRA (docs/math.md §C.3)
 
 struct PaperSceneOptions {
   PaperSequence sequence = PaperSequence::kCircle;
@@ -73,7 +73,7 @@ Scene SceneFromGeometry(const std::map<std::string, Eigen::Vector3d>& points, co
                         const Eigen::Vector3d& target, const std::vector<std::vector<std::string>>& visible = {},
                         double noise_px = 0, uint64_t seed = 1);
 
-// Expected RMS at the maximum-likelihood optimum for the cube scene (MATH C.3):
+// Expected RMS at the maximum-likelihood optimum for the cube scene (docs/math.md §C.3):
 // sqrt(2) sigma sqrt(1 - (11 m + 3 n - 15) / (2 m n)).
 double MlExpectedRms(double sigma, int num_views, int num_points);
 // The same for the linear method's own model with an exact (noise-free) basis, RMS over the n non-reference

@@ -14,6 +14,7 @@
 #include "common/check.h"
 #include "refplane/refplane_geometry.h"
 #include "refplane/refplane_null_space.h"
+#include "refplane/refplane_solver_steps.h"
 
 namespace rigrecon::refplane {
 
@@ -96,39 +97,6 @@ double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-struct Obs {
-  int point = 0;            // index into Problem::point_ids
-  Eigen::Vector2d px;       // pixel
-  Eigen::Vector3d ray;      // unit p' = H^-1 x (B.1)
-};
-
-struct PreparedView {
-  int input = 0;
-  Eigen::Matrix3d H, Hinv;
-  std::vector<Obs> obs;
-};
-
-// The data after validation and pruning: views with their homographies and the non-reference observations.
-struct Problem {
-  std::vector<PreparedView> views;
-  std::vector<std::string> point_ids;
-  std::vector<std::vector<std::pair<int, int>>> point_obs;  // per point: (view index, obs index)
-};
-
-struct Estimate {
-  bool ok = false;
-  std::string message;
-  std::vector<Eigen::Vector4d> X;   // homogeneous per point (W = 1 finite; W = 0 on the plane)
-  std::vector<Eigen::Vector3d> Q;   // per view
-  std::vector<bool> used;           // point was in S
-  internal::NullSpaceSolution ns;       // the solve that gave X, Q
-  internal::NullSpaceSolution ns_unit;  // the first (unit-ray) solve: the data-only diagnostics
-  double rms = 0;
-  double rms_unit_rays = 0;
-  int reweights = 0;
-  SolverPath path = SolverPath::kAuto;
-};
-
 // Number of singular values at roundoff level relative to sigma_max (3 trivial ones at least).
 int NullDimension(const internal::NullSpaceSolution& ns, double tol) {
   int d = 0;
@@ -161,40 +129,6 @@ double EstimateRms(const Problem& pb, const Estimate& e, std::vector<double>* pe
     if (per_view != nullptr && vc > 0) (*per_view)[j] = std::sqrt(vs / vc);
   }
   return cnt > 0 ? std::sqrt(sum / cnt) : 0.0;
-}
-
-// Parallax of every point (B.5): mean over ordered view pairs of |x_k - dehom(H_k H_j^-1 x_j)| (px).
-// Metric mode (the plane at infinity, docs/math.md §B.5): f_k * angle(ray_j, ray_k), f_k = sqrt|det K_k R_k|;
-// the pixel transfer is unbounded there once the transferred direction leaves view k's front half-space.
-std::vector<double> Parallax(const Problem& pb, int max_views, bool metric) {
-  std::vector<double> par(pb.point_ids.size(), 0.0);
-  for (size_t i = 0; i < pb.point_ids.size(); ++i) {
-    const auto& po = pb.point_obs[i];
-    const int nv = std::min<int>(po.size(), max_views);
-    double s = 0;
-    int c = 0;
-    for (int a = 0; a < nv; ++a) {
-      for (int b = 0; b < nv; ++b) {
-        if (a == b) continue;
-        const PreparedView& va = pb.views[po[a].first];
-        const PreparedView& vb = pb.views[po[b].first];
-        const Eigen::Vector3d& ra = va.obs[po[a].second].ray;
-        double d = 0;
-        if (metric) {
-          const Eigen::Vector3d& rb = vb.obs[po[b].second].ray;  // unit world directions R^T K^-1 x
-          d = std::sqrt(std::abs(vb.H.determinant())) * std::atan2(ra.cross(rb).norm(), ra.dot(rb));
-        } else {
-          d = (Dehomogenize(vb.H * ra) - vb.obs[po[b].second].px).norm();
-        }
-        if (std::isfinite(d)) {
-          s += d;
-          ++c;
-        }
-      }
-    }
-    par[i] = c > 0 ? s / c : 0.0;
-  }
-  return par;
 }
 
 class Core {
@@ -527,6 +461,314 @@ std::string DescribeCritical(const Problem& pb, const std::vector<View>& views, 
 
 }  // namespace
 
+// ---- The steps (refplane_solver_steps.h) ----------------------------------------------------------------------
+
+PreparedViews PrepareViews(const std::vector<View>& views, const std::array<std::string, 4>& reference,
+                           const RefPlaneOptions& options) {
+  PreparedViews out;
+  auto fail = [&](Status st, std::string msg) {
+    out.status = st;
+    out.message = std::move(msg);
+    return out;
+  };
+  const std::set<std::string> ref_set(reference.begin(), reference.end());
+  if (!options.metric && ref_set.size() != 4) return fail(Status::kMissingReference, "the four reference ids must differ");
+  for (size_t vi = 0; vi < views.size(); ++vi) {
+    const View& v = views[vi];
+    PreparedView pv;
+    pv.input = static_cast<int>(vi);
+    bool finite = true;
+    for (const auto& [id, x] : v.points) finite = finite && x.allFinite();
+    if (!finite) {
+      out.dropped_views.push_back(pv.input);
+      continue;
+    }
+    if (options.metric) {
+      if (!v.K || !v.R_camera_world) {
+        if (options.missing_reference == MissingReferencePolicy::kFail)
+          return fail(Status::kMissingReference, "metric mode: view " + std::to_string(vi) + " has no K or R");
+        out.dropped_views.push_back(pv.input);
+        continue;
+      }
+      pv.H = *v.K * *v.R_camera_world;
+      if (!(std::abs(pv.H.determinant()) > 0) || !pv.H.allFinite())
+        return fail(Status::kDegenerateReference, "metric mode: view " + std::to_string(vi) + " has a singular K R");
+    } else {
+      std::array<Eigen::Vector2d, 4> x;
+      bool all = true;
+      for (int k = 0; k < 4; ++k) {
+        auto it = v.points.find(reference[k]);
+        if (it == v.points.end()) {
+          all = false;
+          break;
+        }
+        x[k] = it->second;
+      }
+      if (!all) {
+        if (options.missing_reference == MissingReferencePolicy::kFail)
+          return fail(Status::kMissingReference, "view " + std::to_string(vi) + " (" + v.camera +
+                                                       ") does not see all four reference points");
+        out.dropped_views.push_back(pv.input);
+        continue;
+      }
+      const auto h = BasisHomography(x, options.reference_collinearity_tolerance);
+      if (!h) {
+        return fail(Status::kDegenerateReference, "view " + std::to_string(vi) + " (" + v.camera +
+                                                        "): three reference points are collinear");
+      }
+      pv.H = *h;
+    }
+    pv.Hinv = pv.H.inverse();
+    std::vector<std::pair<std::string, Eigen::Vector2d>> pts;
+    for (const auto& [id, x] : v.points) {
+      if (!options.metric && ref_set.count(id)) continue;
+      pts.emplace_back(id, x);
+    }
+    out.views.push_back(std::move(pv));
+    out.points.push_back(std::move(pts));
+  }
+  if (out.views.size() < 2) {
+    return fail(Status::kTooFewViews, std::to_string(out.views.size()) + " view(s) with a usable reference, need 2");
+  }
+  return out;
+}
+
+BuiltProblem BuildProblem(const PreparedViews& prepared, const RefPlaneOptions& options) {
+  BuiltProblem out;
+  auto fail = [&](Status st, std::string msg) {
+    out.status = st;
+    out.message = std::move(msg);
+    return out;
+  };
+  std::map<std::string, int> point_index;
+  std::vector<bool> view_alive(prepared.views.size(), true);
+  std::map<std::string, int> views_per_point;
+  std::set<std::string> dead_points;
+  for (bool changed = true; changed;) {
+    changed = false;
+    views_per_point.clear();
+    for (size_t j = 0; j < prepared.points.size(); ++j)
+      if (view_alive[j])
+        for (const auto& [id, x] : prepared.points[j])
+          if (!dead_points.count(id)) ++views_per_point[id];
+    if (!options.prune_underconstrained) break;
+    for (const auto& [id, c] : views_per_point) {
+      if (c < 2) {
+        dead_points.insert(id);
+        changed = true;
+      }
+    }
+    for (size_t j = 0; j < prepared.points.size(); ++j) {
+      if (!view_alive[j]) continue;
+      int c = 0;
+      for (const auto& [id, x] : prepared.points[j]) c += dead_points.count(id) ? 0 : 1;
+      if (c < 2) {
+        view_alive[j] = false;
+        changed = true;
+      }
+    }
+  }
+  {
+    Problem kept;
+    for (size_t j = 0; j < prepared.views.size(); ++j) {
+      if (!view_alive[j]) {
+        out.dropped_views.push_back(prepared.views[j].input);
+        continue;
+      }
+      PreparedView pv = prepared.views[j];
+      for (const auto& [id, x] : prepared.points[j]) {
+        if (dead_points.count(id)) continue;
+        auto [it, inserted] = point_index.emplace(id, static_cast<int>(kept.point_ids.size()));
+        if (inserted) {
+          kept.point_ids.push_back(id);
+          kept.point_obs.emplace_back();
+        }
+        Obs o;
+        o.point = it->second;
+        o.px = x;
+        o.ray = (pv.Hinv * x.homogeneous()).normalized();
+        kept.point_obs[o.point].emplace_back(static_cast<int>(kept.views.size()), static_cast<int>(pv.obs.size()));
+        pv.obs.push_back(o);
+      }
+      kept.views.push_back(std::move(pv));
+    }
+    out.problem = std::move(kept);
+  }
+  // Every point of the prepared views that did not make it (pruned, or seen only in pruned views), sorted.
+  std::set<std::string> dropped;
+  for (const auto& pts : prepared.points)
+    for (const auto& [id, x] : pts)
+      if (!point_index.count(id)) dropped.insert(id);
+  out.dropped_points.assign(dropped.begin(), dropped.end());
+  for (const auto& v : out.problem.views) out.num_observations += static_cast<int>(v.obs.size());
+  const int num_points = static_cast<int>(out.problem.point_ids.size());
+  const int num_views = static_cast<int>(out.problem.views.size());
+  if (num_points < 2)
+    return fail(Status::kTooFewPoints, std::to_string(num_points) + " point(s) seen in >= 2 views, need 2 (Thm 2)");
+  if (num_views < 2) return fail(Status::kTooFewViews, std::to_string(num_views) + " usable view(s), need 2");
+
+  return out;
+}
+
+// Parallax of every point (B.5): mean over ordered view pairs of |x_k - dehom(H_k H_j^-1 x_j)| (px).
+// Metric mode (the plane at infinity, docs/math.md §B.5): f_k * angle(ray_j, ray_k), f_k = sqrt|det K_k R_k|;
+// the pixel transfer is unbounded there once the transferred direction leaves view k's front half-space.
+std::vector<double> Parallax(const Problem& pb, int max_views, bool metric) {
+  std::vector<double> par(pb.point_ids.size(), 0.0);
+  for (size_t i = 0; i < pb.point_ids.size(); ++i) {
+    const auto& po = pb.point_obs[i];
+    const int nv = std::min<int>(po.size(), max_views);
+    double s = 0;
+    int c = 0;
+    for (int a = 0; a < nv; ++a) {
+      for (int b = 0; b < nv; ++b) {
+        if (a == b) continue;
+        const PreparedView& va = pb.views[po[a].first];
+        const PreparedView& vb = pb.views[po[b].first];
+        const Eigen::Vector3d& ra = va.obs[po[a].second].ray;
+        double d = 0;
+        if (metric) {
+          const Eigen::Vector3d& rb = vb.obs[po[b].second].ray;  // unit world directions R^T K^-1 x
+          d = std::sqrt(std::abs(vb.H.determinant())) * std::atan2(ra.cross(rb).norm(), ra.dot(rb));
+        } else {
+          d = (Dehomogenize(vb.H * ra) - vb.obs[po[b].second].px).norm();
+        }
+        if (std::isfinite(d)) {
+          s += d;
+          ++c;
+        }
+      }
+    }
+    par[i] = c > 0 ? s / c : 0.0;
+  }
+  return par;
+}
+
+MetricGauge MetricGaugeFrom(const Estimate& e, const std::vector<int>& refs, const RefPlaneOptions& options) {
+  MetricGauge g;
+  if (refs.size() == 4 && options.reference_world) {
+    // Least squares s, t with s X_k + t = W_k: s = sum (X_k - mean X).(W_k - mean W) / sum |X_k - mean X|^2.
+    g.kind = MetricGauge::Kind::kReferenceWorld;
+    const std::array<Eigen::Vector3d, 4>& w = *options.reference_world;
+    std::array<Eigen::Vector3d, 4> xr;
+    for (int k = 0; k < 4; ++k) xr[k] = e.X[refs[k]].head<3>() / e.X[refs[k]][3];
+    for (int k = 0; k < 4; ++k) g.center += xr[k] / 4.0, g.origin += w[k] / 4.0;
+    double num = 0, den = 0;
+    for (int k = 0; k < 4; ++k) {
+      num += (xr[k] - g.center).dot(w[k] - g.origin);
+      den += (xr[k] - g.center).squaredNorm();
+    }
+    g.scale = den > 0 ? num / den : 1.0;
+  } else if (refs.size() == 4) {
+    g.kind = MetricGauge::Kind::kReferenceSide;
+    std::array<Eigen::Vector3d, 4> xr;
+    for (int k = 0; k < 4; ++k) xr[k] = e.X[refs[k]].head<3>() / e.X[refs[k]][3];
+    for (int k = 0; k < 4; ++k) g.center += xr[k] / 4.0;
+    double side = 0;
+    for (int k = 0; k < 4; ++k) side += (xr[k] - xr[(k + 1) % 4]).norm() / 4.0;
+    g.scale = side > 0 ? options.metric_reference_side / side : 1.0;
+  } else {
+    int cnt = 0;
+    for (size_t i = 0; i < e.X.size(); ++i)
+      if (e.used[i]) {
+        g.center += e.X[i].head<3>();
+        ++cnt;
+      }
+    g.center /= std::max(cnt, 1);
+    double r2 = 0;
+    for (size_t i = 0; i < e.X.size(); ++i)
+      if (e.used[i]) r2 += (e.X[i].head<3>() - g.center).squaredNorm();
+    g.scale = r2 > 0 ? 1.0 / std::sqrt(r2 / std::max(cnt, 1)) : 1.0;
+  }
+  return g;
+}
+
+void ApplyMetricGauge(const MetricGauge& g, Estimate* e) {
+  for (Eigen::Vector4d& x : e->X)
+    if (x[3] != 0) x.head<3>() = g.scale * (x.head<3>() / x[3] - g.center) + g.origin, x[3] = 1;
+  for (Eigen::Vector3d& q : e->Q) q = g.scale * (q - g.center) + g.origin;
+}
+
+PredictedError PredictError(const Problem& pb, const Estimate& e, const std::vector<double>& jacobian_sv,
+                            const RefPlaneOptions& options) {
+  PredictedError out;
+  double sum = 0;
+  int cnt = 0, n_used = 0;
+  for (size_t i = 0; i < e.used.size(); ++i) n_used += e.used[i] ? 1 : 0;
+  for (size_t j = 0; j < pb.views.size(); ++j)
+    for (const Obs& o : pb.views[j].obs)
+      if (e.used[o.point]) {
+        sum += (Dehomogenize(Project(pb.views[j].H, e.X[o.point], e.Q[j])) - o.px).squaredNorm();
+        ++cnt;
+      }
+  const int m = static_cast<int>(pb.views.size());
+  const double redundancy = 2.0 * cnt - (3.0 * (n_used + m) - 4.0);
+  out.sigma_configured = options.pixel_sigma > 0;
+  out.sigma_px = out.sigma_configured ? options.pixel_sigma : std::sqrt(sum / std::max(redundancy, 1.0));
+  out.jacobian_singular_values = jacobian_sv;
+  double inv2 = 0;
+  for (double sk : jacobian_sv) inv2 += 1.0 / std::max(sk * sk, 1e-300);
+  out.predicted_error = jacobian_sv.empty() ? std::numeric_limits<double>::infinity() : out.sigma_px * std::sqrt(inv2);
+  if ((out.sigma_px == 0 && !jacobian_sv.empty()) || !options.predict_error) out.predicted_error = 0;
+  if (!options.predict_error) out.jacobian_singular_values.clear();
+  return out;
+}
+
+RefPlaneStepStatus JudgeStatus(const StatusInputs& in, const RefPlaneOptions& options) {
+  RIGRECON_CHECK(in.problem != nullptr && in.views != nullptr && in.estimate != nullptr && in.parallax != nullptr &&
+                 in.prediction != nullptr);
+  const Problem& pb = *in.problem;
+  const std::vector<View>& views = *in.views;
+  const Estimate& e = *in.estimate;
+  const std::vector<double>& par = *in.parallax;
+  const PredictedError& pr = *in.prediction;
+  const int n = static_cast<int>(pb.point_ids.size());
+  const double maxpar = par.empty() ? 0.0 : *std::max_element(par.begin(), par.end());
+  std::ostringstream msg;
+  if (!e.ns_unit.message.empty()) msg << e.ns_unit.message << "; ";
+  if (!e.ns.message.empty() && e.ns.message != e.ns_unit.message) msg << e.ns.message << "; ";
+  Status st = Status::kOk;
+  // Points left in S exactly on the reference plane (no parallax): each adds the null vector (X_i at point i,
+  // 0 elsewhere), and the true solution is NOT in the null space any more (P_i - Q_j would have to be parallel
+  // to X_i for every j), so the null space is 3 + #on-plane: with ONE such point it has the generic dimension 4
+  // and the computed "solution" is that point's spurious vector. Hence the explicit parallax test.
+  std::vector<std::string> flat;
+  for (int i = 0; i < n; ++i)
+    if (e.used[i] && par[i] <= 1e-9 * std::max(maxpar, 1e-300)) flat.push_back(pb.point_ids[i]);
+  if (!flat.empty()) {
+    st = Status::kCriticalConfiguration;
+    msg << flat.size() << " point(s) in S have no parallax (on the reference plane, Eq 18), e.g. " << flat[0]
+        << " (on the plane, or on a line through all centres that see it: Thm 3 b); exclude them (NearPlaneMode)";
+    const std::string why = DescribeCritical(pb, views, par);
+    if (!why.empty()) msg << "; " << why;
+  } else if (in.null_space_dimension > 4) {
+    st = Status::kCriticalConfiguration;
+    const std::string why = DescribeCritical(pb, views, par);
+    msg << "null space of S has dimension " << in.null_space_dimension << " > 4 although the visibility suffices"
+        << (why.empty() ? std::string(" (configuration not recognised)") : ": " + why);
+  } else if (!std::isfinite(in.rms_px)) {
+    st = Status::kNumericalFailure;
+    msg << "non-finite reprojection error";
+  } else if (!(pr.predicted_error <= options.max_predicted_error)) {
+    st = Status::kIllConditioned;
+    const std::string why = DescribeCritical(pb, views, par);
+    msg << "predicted 3-D error " << pr.predicted_error << " of the scene > " << options.max_predicted_error
+        << " (docs/math.md B.11: sigma " << pr.sigma_px << " px " << (pr.sigma_configured ? "configured" : "from residuals")
+        << ", weakest direction s_5 = " << (pr.jacobian_singular_values.empty() ? 0.0 : pr.jacobian_singular_values[0])
+        << " px per unit relative change): near-critical configuration" << (why.empty() ? std::string() : ": " + why);
+  } else if (options.min_singular_value_ratio > 0 && in.singular_value_ratio < options.min_singular_value_ratio) {
+    st = Status::kIllConditioned;
+    msg << "singular value ratio " << in.singular_value_ratio << " < " << options.min_singular_value_ratio
+        << " (legacy gate min_singular_value_ratio)";
+  }
+  std::string m = msg.str();
+  if (m.size() >= 2 && m.compare(m.size() - 2, 2, "; ") == 0) m.resize(m.size() - 2);
+  RefPlaneStepStatus out;
+  out.status = st;
+  out.message = std::move(m);
+  return out;
+}
+
 RefPlaneSolver::RefPlaneSolver(RefPlaneOptions options)
     : options_(std::move(options)), sparse_(std::make_unique<internal::SparseNullSpaceSolver>()) {
   options_.Check();
@@ -554,137 +796,27 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
     res.timings.total_ms = MsSince(t_start);
     return std::move(res);
   };
-  const std::set<std::string> ref_set(reference.begin(), reference.end());
-  if (!opt.metric && ref_set.size() != 4) return finish(Status::kMissingReference, "the four reference ids must differ");
-
-  // 1. Per view H_j (B.1) or K_j R_j (B.7) and the unit rays p' (B.2).
+  // 1. Per view H_j (B.1) or K_j R_j (B.7).
   auto t0 = Clock::now();
-  Problem pb;
-  std::map<std::string, int> point_index;
-  std::vector<std::vector<std::pair<std::string, Eigen::Vector2d>>> raw;  // per prepared view
-  for (size_t vi = 0; vi < views.size(); ++vi) {
-    const View& v = views[vi];
-    PreparedView pv;
-    pv.input = static_cast<int>(vi);
-    bool finite = true;
-    for (const auto& [id, x] : v.points) finite = finite && x.allFinite();
-    if (!finite) {
-      res.dropped_views.push_back(pv.input);
-      continue;
-    }
-    if (opt.metric) {
-      if (!v.K || !v.R_camera_world) {
-        if (opt.missing_reference == MissingReferencePolicy::kFail)
-          return finish(Status::kMissingReference, "metric mode: view " + std::to_string(vi) + " has no K or R");
-        res.dropped_views.push_back(pv.input);
-        continue;
-      }
-      pv.H = *v.K * *v.R_camera_world;
-      if (!(std::abs(pv.H.determinant()) > 0) || !pv.H.allFinite())
-        return finish(Status::kDegenerateReference, "metric mode: view " + std::to_string(vi) + " has a singular K R");
-    } else {
-      std::array<Eigen::Vector2d, 4> x;
-      bool all = true;
-      for (int k = 0; k < 4; ++k) {
-        auto it = v.points.find(reference[k]);
-        if (it == v.points.end()) {
-          all = false;
-          break;
-        }
-        x[k] = it->second;
-      }
-      if (!all) {
-        if (opt.missing_reference == MissingReferencePolicy::kFail)
-          return finish(Status::kMissingReference, "view " + std::to_string(vi) + " (" + v.camera +
-                                                       ") does not see all four reference points");
-        res.dropped_views.push_back(pv.input);
-        continue;
-      }
-      const auto h = BasisHomography(x, opt.reference_collinearity_tolerance);
-      if (!h) {
-        return finish(Status::kDegenerateReference, "view " + std::to_string(vi) + " (" + v.camera +
-                                                        "): three reference points are collinear");
-      }
-      pv.H = *h;
-    }
-    pv.Hinv = pv.H.inverse();
-    std::vector<std::pair<std::string, Eigen::Vector2d>> pts;
-    for (const auto& [id, x] : v.points) {
-      if (!opt.metric && ref_set.count(id)) continue;
-      pts.emplace_back(id, x);
-    }
-    pb.views.push_back(std::move(pv));
-    raw.push_back(std::move(pts));
-  }
+  const PreparedViews prepared = PrepareViews(views, reference, opt);
   res.timings.homographies_ms = MsSince(t0);
-  if (pb.views.size() < 2) {
-    return finish(Status::kTooFewViews, std::to_string(pb.views.size()) + " view(s) with a usable reference, need 2");
+  res.dropped_views = prepared.dropped_views;
+  if (!prepared.ok()) {
+    std::sort(res.dropped_views.begin(), res.dropped_views.end());
+    return finish(prepared.status, prepared.message);
   }
-
-  // 2. Pruning (points in >= 2 views, views with >= 2 points).
-  std::vector<bool> view_alive(pb.views.size(), true);
-  std::map<std::string, int> views_per_point;
-  std::set<std::string> dead_points;
-  for (bool changed = true; changed;) {
-    changed = false;
-    views_per_point.clear();
-    for (size_t j = 0; j < raw.size(); ++j)
-      if (view_alive[j])
-        for (const auto& [id, x] : raw[j])
-          if (!dead_points.count(id)) ++views_per_point[id];
-    if (!opt.prune_underconstrained) break;
-    for (const auto& [id, c] : views_per_point) {
-      if (c < 2) {
-        dead_points.insert(id);
-        changed = true;
-      }
-    }
-    for (size_t j = 0; j < raw.size(); ++j) {
-      if (!view_alive[j]) continue;
-      int c = 0;
-      for (const auto& [id, x] : raw[j]) c += dead_points.count(id) ? 0 : 1;
-      if (c < 2) {
-        view_alive[j] = false;
-        changed = true;
-      }
-    }
-  }
-  {
-    Problem kept;
-    for (size_t j = 0; j < pb.views.size(); ++j) {
-      if (!view_alive[j]) {
-        res.dropped_views.push_back(pb.views[j].input);
-        continue;
-      }
-      PreparedView pv = pb.views[j];
-      for (const auto& [id, x] : raw[j]) {
-        if (dead_points.count(id)) continue;
-        auto [it, inserted] = point_index.emplace(id, static_cast<int>(kept.point_ids.size()));
-        if (inserted) {
-          kept.point_ids.push_back(id);
-          kept.point_obs.emplace_back();
-        }
-        Obs o;
-        o.point = it->second;
-        o.px = x;
-        o.ray = (pv.Hinv * x.homogeneous()).normalized();
-        kept.point_obs[o.point].emplace_back(static_cast<int>(kept.views.size()), static_cast<int>(pv.obs.size()));
-        pv.obs.push_back(o);
-      }
-      kept.views.push_back(std::move(pv));
-    }
-    pb = std::move(kept);
-  }
-  for (const auto& [id, c] : views_per_point)
-    if (dead_points.count(id) || !point_index.count(id)) res.dropped_points.push_back(id);
+  // 2. Pruning and the unit rays p' (B.2).
+  BuiltProblem built = BuildProblem(prepared, opt);
+  res.dropped_views.insert(res.dropped_views.end(), built.dropped_views.begin(), built.dropped_views.end());
   std::sort(res.dropped_views.begin(), res.dropped_views.end());
+  res.dropped_points = built.dropped_points;
+  const Problem& pb = built.problem;
+  std::map<std::string, int> point_index;
+  for (size_t i = 0; i < pb.point_ids.size(); ++i) point_index[pb.point_ids[i]] = static_cast<int>(i);
   res.num_views = static_cast<int>(pb.views.size());
   res.num_points = static_cast<int>(pb.point_ids.size());
-  res.num_observations = 0;
-  for (const auto& v : pb.views) res.num_observations += static_cast<int>(v.obs.size());
-  if (res.num_points < 2)
-    return finish(Status::kTooFewPoints, std::to_string(res.num_points) + " point(s) seen in >= 2 views, need 2 (Thm 2)");
-  if (res.num_views < 2) return finish(Status::kTooFewViews, std::to_string(res.num_views) + " usable view(s), need 2");
+  res.num_observations = built.num_observations;
+  if (!built.ok()) return finish(built.status, built.message);
 
   Core core(opt, sparse_.get(), pb);
   // 3. Visibility sufficiency (Sec 5).
@@ -781,7 +913,7 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
       opt.predict_error ? core.RelativeJacobianSingularValues(e) : std::vector<double>{0.0};
   res.timings.conditioning_ms = MsSince(t0);
 
-  // 6. Metric gauge.
+  // 6. Metric gauge (B.7, B.12).
   if (opt.metric) {
     std::vector<int> refs;
     for (const auto& id : reference) {
@@ -789,43 +921,7 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
       // Used or excluded (then triangulated, finite in metric mode): either way a position.
       if (it != point_index.end() && e.X[it->second][3] != 0) refs.push_back(it->second);
     }
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    double scale = 1;
-    Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // world position of c
-    if (refs.size() == 4 && opt.reference_world) {
-      // Least squares s, t with s X_k + t = W_k: s = sum (X_k - mean X).(W_k - mean W) / sum |X_k - mean X|^2.
-      Eigen::Vector3d wc = Eigen::Vector3d::Zero();
-      std::array<Eigen::Vector3d, 4> xr;
-      for (int k = 0; k < 4; ++k) xr[k] = e.X[refs[k]].head<3>() / e.X[refs[k]][3];
-      for (int k = 0; k < 4; ++k) c += xr[k] / 4.0, wc += (*opt.reference_world)[k] / 4.0;
-      double num = 0, den = 0;
-      for (int k = 0; k < 4; ++k) {
-        num += (xr[k] - c).dot((*opt.reference_world)[k] - wc);
-        den += (xr[k] - c).squaredNorm();
-      }
-      scale = den > 0 ? num / den : 1.0;
-      origin = wc;
-    } else if (refs.size() == 4) {
-      for (int i : refs) c += e.X[i].head<3>() / 4.0;
-      double side = 0;
-      for (int k = 0; k < 4; ++k) side += (e.X[refs[k]].head<3>() - e.X[refs[(k + 1) % 4]].head<3>()).norm() / 4.0;
-      scale = side > 0 ? opt.metric_reference_side / side : 1.0;
-    } else {
-      int cnt = 0;
-      for (int i = 0; i < n; ++i)
-        if (e.used[i]) {
-          c += e.X[i].head<3>();
-          ++cnt;
-        }
-      c /= std::max(cnt, 1);
-      double r2 = 0;
-      for (int i = 0; i < n; ++i)
-        if (e.used[i]) r2 += (e.X[i].head<3>() - c).squaredNorm();
-      scale = r2 > 0 ? 1.0 / std::sqrt(r2 / std::max(cnt, 1)) : 1.0;
-    }
-    for (int i = 0; i < n; ++i)
-      if (e.X[i][3] != 0) e.X[i].head<3>() = scale * (e.X[i].head<3>() / e.X[i][3] - c) + origin, e.X[i][3] = 1;
-    for (auto& q : e.Q) q = scale * (q - c) + origin;
+    ApplyMetricGauge(MetricGaugeFrom(e, refs, opt), &e);
   }
 
   // 7. Output.
@@ -863,71 +959,27 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
     res.views.push_back(std::move(vr));
   }
 
-  // 8. Noise-aware conditioning (docs/math.md §B.11), on the estimate before the metric gauge (same S columns).
-  {
-    double sum = 0;
-    int cnt = 0, n_used = 0;
-    for (int i = 0; i < n; ++i) n_used += e.used[i] ? 1 : 0;
-    for (size_t j = 0; j < pb.views.size(); ++j)
-      for (const Obs& o : pb.views[j].obs)
-        if (e.used[o.point]) {
-          sum += (Dehomogenize(Project(pb.views[j].H, e.X[o.point], e.Q[j])) - o.px).squaredNorm();
-          ++cnt;
-        }
-    const double redundancy = 2.0 * cnt - (3.0 * (n_used + res.num_views) - 4.0);
-    res.sigma_configured = opt.pixel_sigma > 0;
-    res.sigma_px = res.sigma_configured ? opt.pixel_sigma : std::sqrt(sum / std::max(redundancy, 1.0));
-    res.jacobian_singular_values = jacobian_sv;
-    double inv2 = 0;
-    for (double sk : jacobian_sv) inv2 += 1.0 / std::max(sk * sk, 1e-300);
-    res.predicted_error = jacobian_sv.empty() ? std::numeric_limits<double>::infinity() : res.sigma_px * std::sqrt(inv2);
-    if ((res.sigma_px == 0 && !jacobian_sv.empty()) || !opt.predict_error) res.predicted_error = 0;
-    if (!opt.predict_error) res.jacobian_singular_values.clear();
-    res.predicted_error_linear = res.predicted_error;
-    res.max_predicted_error = opt.max_predicted_error;
-  }
+  // 8. Noise-aware conditioning (docs/math.md §B.11), on the final estimate (S's columns; the metric gauge does
+  // not change the pixels).
+  const PredictedError prediction = PredictError(pb, e, jacobian_sv, opt);
+  res.sigma_px = prediction.sigma_px;
+  res.sigma_configured = prediction.sigma_configured;
+  res.jacobian_singular_values = prediction.jacobian_singular_values;
+  res.predicted_error = res.predicted_error_linear = prediction.predicted_error;
+  res.max_predicted_error = opt.max_predicted_error;
 
   // 9. Status (B.10 / Sec 5).
-  std::ostringstream msg;
-  if (!e.ns_unit.message.empty()) msg << e.ns_unit.message << "; ";
-  if (!e.ns.message.empty() && e.ns.message != e.ns_unit.message) msg << e.ns.message << "; ";
-  Status st = Status::kOk;
-  // Points left in S exactly on the reference plane (no parallax): each adds the null vector (X_i at point i,
-  // 0 elsewhere), and the true solution is NOT in the null space any more (P_i - Q_j would have to be parallel
-  // to X_i for every j), so the null space is 3 + #on-plane: with ONE such point it has the generic dimension 4
-  // and the computed "solution" is that point's spurious vector. Hence the explicit parallax test.
-  std::vector<std::string> flat;
-  for (int i = 0; i < n; ++i)
-    if (e.used[i] && par[i] <= 1e-9 * std::max(maxpar, 1e-300)) flat.push_back(pb.point_ids[i]);
-  if (!flat.empty()) {
-    st = Status::kCriticalConfiguration;
-    msg << flat.size() << " point(s) in S have no parallax (on the reference plane, Eq 18), e.g. " << flat[0]
-        << " (on the plane, or on a line through all centres that see it: Thm 3 b); exclude them (NearPlaneMode)";
-    const std::string why = DescribeCritical(pb, views, par);
-    if (!why.empty()) msg << "; " << why;
-  } else if (res.null_space_dimension > 4) {
-    st = Status::kCriticalConfiguration;
-    const std::string why = DescribeCritical(pb, views, par);
-    msg << "null space of S has dimension " << res.null_space_dimension << " > 4 although the visibility suffices"
-        << (why.empty() ? std::string(" (configuration not recognised)") : ": " + why);
-  } else if (!std::isfinite(res.rms_px)) {
-    st = Status::kNumericalFailure;
-    msg << "non-finite reprojection error";
-  } else if (!(res.predicted_error <= opt.max_predicted_error)) {
-    st = Status::kIllConditioned;
-    const std::string why = DescribeCritical(pb, views, par);
-    msg << "predicted 3-D error " << res.predicted_error << " of the scene > " << opt.max_predicted_error
-        << " (docs/math.md B.11: sigma " << res.sigma_px << " px " << (res.sigma_configured ? "configured" : "from residuals")
-        << ", weakest direction s_5 = " << (res.jacobian_singular_values.empty() ? 0.0 : res.jacobian_singular_values[0])
-        << " px per unit relative change): near-critical configuration" << (why.empty() ? std::string() : ": " + why);
-  } else if (opt.min_singular_value_ratio > 0 && res.singular_value_ratio < opt.min_singular_value_ratio) {
-    st = Status::kIllConditioned;
-    msg << "singular value ratio " << res.singular_value_ratio << " < " << opt.min_singular_value_ratio
-        << " (legacy gate min_singular_value_ratio)";
-  }
-  std::string m = msg.str();
-  if (m.size() >= 2 && m.compare(m.size() - 2, 2, "; ") == 0) m.resize(m.size() - 2);
-  return finish(st, m);
+  StatusInputs si;
+  si.problem = &pb;
+  si.views = &views;
+  si.estimate = &e;
+  si.parallax = &par;
+  si.null_space_dimension = res.null_space_dimension;
+  si.singular_value_ratio = res.singular_value_ratio;
+  si.rms_px = res.rms_px;
+  si.prediction = &prediction;
+  RefPlaneStepStatus st = JudgeStatus(si, opt);
+  return finish(st.status, std::move(st.message));
 }
 
 RefPlaneResult SolveRefPlane(const std::vector<View>& views, const std::array<std::string, 4>& reference,

@@ -2,13 +2,13 @@
 // Using a Reference Plane", IJCV 49(2/3), 2002. Details the paper leaves open: docs/math.md §B.
 //
 // Problem. m views (images), n 3-D points; four coplanar reference points visible in every view. Per view j
-// the basis homography H_j (3x3, pixels <- canonical basis, Eq 23, MATH B.1) maps the four reference image
+// the basis homography H_j (3x3, pixels <- canonical basis, Eq 23, docs/math.md §B.1) maps the four reference image
 // points to e1, e2, e3, (1,1,1). In that projective frame the reference plane is the plane at infinity, every
 // camera is P_j = H_j [I | -Q_j] (Eq 14/15) and a normalised image point satisfies
 //     p'_ij = H_j^-1 x_ij  ~  P_i - Q_j                                     (Eq 11, P_i, Q_j non-homogeneous)
 // so  p'_ij x (P_i - Q_j) = 0  is LINEAR in all points and all centres at once (Eq 12-13). Stacking these
 // for every observation gives S z = 0, z = (P_1..P_n, Q_1..Q_m) in R^{3(n+m)}, S sparse with 6 non-zeros per
-// row (MATH B.2). Missing data = omitted rows.
+// row (docs/math.md §B.2). Missing data = omitted rows.
 //
 // Rows kept (B.2): for a unit ray d = p'/|p'| we use the two rows [a^T; b^T] where (a, b) is an orthonormal
 // basis of d^perp. Because [d]_x^T [d]_x = I - d d^T = a a^T + b b^T, this has exactly the same least-squares
@@ -33,7 +33,7 @@
 //
 // Points on the reference plane (Sec 3.1, B.5) have W = 0 and add null vectors; they are ranked by parallax,
 // excluded and reconstructed separately (Eq 17, or triangulated with the recovered centres). Departure from
-// MATH B.5 (measured, refplane_diagnostics_test): with k exactly on-plane points left in S the null space has
+// docs/math.md §B.5 (measured, refplane_diagnostics_test): with k exactly on-plane points left in S the null space has
 // dimension 3 + k, not 4 + k, because the true solution is no null vector any more (P_i - Q_j would have to be
 // parallel to X_i in every view); with k = 1 the dimension is the generic 4 and the null vector is spurious, so
 // zero-parallax points left in S are reported as kCriticalConfiguration by an explicit parallax test.
@@ -46,7 +46,10 @@
 // points with the recovered centres (Sec 5's separate reconstruction; at infinity only when their rays are
 // exactly parallel). A view that sees only the reference keeps its place: it has 4 points and its R.
 //
-// Nothing in Solve() throws: every degenerate input is a Status (STYLE.md). Options::Check() throws
+// Steps: Solve runs the named steps of refplane_solver_steps.h (PrepareViews, BuildProblem, Parallax, the
+// near-plane exclusion and null-space estimate, MetricGaugeFrom, PredictError, JudgeStatus), each testable alone.
+//
+// Nothing in Solve() throws: every degenerate input is a Status. Options::Check() throws
 // rigrecon::InputError for bad options (call it at the boundary).
 #pragma once
 
@@ -139,7 +142,7 @@ struct RefPlaneOptions {
   bool reweight_depth_constraint = true;
 
   // Normalisation of the first (unit-ray) solve, B.6: B of Eq 26 and the scales s_ij = dis(P_i) (Eq 24).
-  // Off by default: MATH C.3 measured both as harmful or fragile (bench/RESULTS.md repeats that).
+  // Off by default: docs/math.md §C.3 measured both as harmful or fragile (bench/RESULTS.md repeats that).
   bool use_basis_normalization = false;
   bool use_parallax_scales = false;
 

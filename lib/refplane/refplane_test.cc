@@ -1,4 +1,4 @@
-// Geometry tests of the reference-plane solver: exact recovery up to the projective gauge (MATH B.9), minimal
+// Geometry tests of the reference-plane solver: exact recovery up to the projective gauge (docs/math.md §B.9), minimal
 // case (Thm 2), visibility patterns, dense = sparse, and every degenerate case returning its status.
 #include <gtest/gtest.h>
 

@@ -103,6 +103,19 @@ class Binaries : public ::testing::Test {
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
   }
   std::string Log() { return io::ReadTextFile((dir_ / "log.txt").string()); }
+  // A noise-free random scene with full visibility written to obs_ / truth_.
+  Scene WriteRandomScene(uint64_t seed, int num_points, int num_views) {
+    RandomSceneOptions so;
+    so.seed = seed;
+    so.num_points = num_points;
+    so.num_views = num_views;
+    Scene s = RandomScene(so);
+    obs_ = (dir_ / "obs.json").string();
+    truth_ = (dir_ / "truth.json").string();
+    WriteScene(s, obs_, truth_);
+    return s;
+  }
+  std::string obs_, truth_;
   std::string bin_;
   fs::path dir_;
 };
@@ -144,14 +157,10 @@ TEST_F(Binaries, SolveAndEvalProjectiveAndMetric) {
 }
 
 TEST_F(Binaries, MetricFromReferenceGeometryAndFromVanishingPoints) {
-  RandomSceneOptions so;
-  so.seed = 55;
-  so.num_points = 20;
-  so.num_views = 6;
-  const Scene s = RandomScene(so);
-  const std::string obs = (dir_ / "obs.json").string(), truth = (dir_ / "truth.json").string();
+  const int num_points = 20;
+  const Scene s = WriteRandomScene(55, num_points, 6);
+  const std::string &obs = obs_, &truth = truth_;
   const std::string out = (dir_ / "result.json").string(), ev = (dir_ / "eval.json").string();
-  WriteScene(s, obs, truth);
   // The reference square +-3 declared as the measured quadrilateral it is: exact, in the world frame.
   ASSERT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --metric " +
                 "--reference-geometry=-3,-3,3,-3,3,3,-3,3 --out " + out), 0) << Log();
@@ -164,7 +173,7 @@ TEST_F(Binaries, MetricFromReferenceGeometryAndFromVanishingPoints) {
     EXPECT_LT((r.points.at(id) - x).norm(), 1e-6) << id;
     ++compared;
   }
-  EXPECT_EQ(compared, so.num_points);
+  EXPECT_EQ(compared, num_points);
   // Declared as a 6 x 3 rectangle: the images contradict it, exit 2 naming the reference.
   EXPECT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --metric " +
                 "--reference-geometry=-3,-1.5,3,-1.5,3,1.5,-3,1.5 --out " + out), 2) << Log();
@@ -206,14 +215,9 @@ TEST_F(Binaries, MetricFromReferenceGeometryAndFromVanishingPoints) {
 }
 
 TEST_F(Binaries, BadVanishingPointsFileExitsTwoWithOneLineNamingIt) {
-  RandomSceneOptions so;
-  so.seed = 56;
-  so.num_points = 12;
-  so.num_views = 3;
-  const Scene s = RandomScene(so);
-  const std::string obs = (dir_ / "obs.json").string(), truth = (dir_ / "truth.json").string();
+  const Scene s = WriteRandomScene(56, 12, 3);
+  const std::string& obs = obs_;
   const std::string out = (dir_ / "result.json").string(), vpf = (dir_ / "vp.json").string();
-  WriteScene(s, obs, truth);
   auto view = [&](size_t j) {
     return "{\"camera\": \"" + s.views[j].camera + "\", \"utime\": " + std::to_string(s.views[j].utime);
   };

@@ -103,11 +103,14 @@ void CheckKnownKeys(const YAML::Node& node, const std::set<std::string>& known, 
   X(planar_max_iterations) X(planar_function_tolerance) X(planar_parameter_tolerance)                         \
   X(refplane_check_visibility) X(refplane_near_plane) X(refplane_near_plane_threshold)                        \
   X(refplane_reweight_max_iterations)
+#define RIGRECON_CLOCK_ESTIMATION_FIELDS(X)                                                                    \
+  X(estimate) X(period_us) X(history_us) X(min_history_us) X(max_points) X(apply_max_std_us)                   \
+  X(apply_min_change_us) X(restart_min_change_us) X(max_offset_us) X(jump_threshold_us)
 #define RIGRECON_FIELD_NAME(field) #field,
 
 std::set<std::string> ReconstructKeys() {
   return {"window", "step", "period_us", "sync_tolerance_us", "keyframe_history", "refine", "max_buffer_frames",
-          "solver", RIGRECON_RECONSTRUCT_SERVICE_FIELDS(RIGRECON_FIELD_NAME)};
+          "solver", "clock", RIGRECON_RECONSTRUCT_SERVICE_FIELDS(RIGRECON_FIELD_NAME)};
 }
 
 void ParseReconstructService(const YAML::Node& n, ReconstructConfig* r, const std::string& what) {
@@ -118,6 +121,12 @@ void ParseReconstructService(const YAML::Node& n, ReconstructConfig* r, const st
     CheckKnownKeys(s, {RIGRECON_REALTIME_SOLVER_FIELDS(RIGRECON_FIELD_NAME)}, what + ": reconstruct.solver");
 #define RIGRECON_PARSE_FIELD(field) r->solver.field = Get(s, #field, r->solver.field, "reconstruct.solver");
     RIGRECON_REALTIME_SOLVER_FIELDS(RIGRECON_PARSE_FIELD)
+#undef RIGRECON_PARSE_FIELD
+  }
+  if (const YAML::Node s = n["clock"]) {
+    CheckKnownKeys(s, {RIGRECON_CLOCK_ESTIMATION_FIELDS(RIGRECON_FIELD_NAME)}, what + ": reconstruct.clock");
+#define RIGRECON_PARSE_FIELD(field) r->clock.field = Get(s, #field, r->clock.field, "reconstruct.clock");
+    RIGRECON_CLOCK_ESTIMATION_FIELDS(RIGRECON_PARSE_FIELD)
 #undef RIGRECON_PARSE_FIELD
   }
 }
@@ -139,6 +148,11 @@ void EmitReconstruct(const ReconstructConfig& r, YAML::Emitter* e) {
 #undef RIGRECON_EMIT_FIELD
 #define RIGRECON_EMIT_FIELD(field) kv(#field, r.solver.field);
   RIGRECON_REALTIME_SOLVER_FIELDS(RIGRECON_EMIT_FIELD)
+#undef RIGRECON_EMIT_FIELD
+  out << YAML::EndMap;
+  out << YAML::Key << "clock" << YAML::Value << YAML::BeginMap;
+#define RIGRECON_EMIT_FIELD(field) kv(#field, r.clock.field);
+  RIGRECON_CLOCK_ESTIMATION_FIELDS(RIGRECON_EMIT_FIELD)
 #undef RIGRECON_EMIT_FIELD
   out << YAML::EndMap << YAML::EndMap;
 }
@@ -282,6 +296,23 @@ void ReconstructConfig::CheckService() const {
   CheckRange("reconstruct.max_trajectory_frames", max_trajectory_frames, int64_t{0}, int64_t{1'000'000'000});
   CheckRange("reconstruct.live_refine_budget_ms", live_refine_budget_ms, 0.0, 10'000.0);
   solver.Check();
+  clock.Check();
+}
+
+void ClockEstimationConfig::Check() const {
+  constexpr int64_t kSecond = 1'000'000;  // µs
+  CheckRange("reconstruct.clock.period_us", period_us, kSecond / 10, 3600 * kSecond);
+  CheckRange("reconstruct.clock.history_us", history_us, kSecond, 600 * kSecond);
+  CheckRange("reconstruct.clock.min_history_us", min_history_us, int64_t{0}, history_us);
+  CheckRange("reconstruct.clock.max_points", max_points, 1, 1000);
+  if (!(apply_max_std_us > 0)) throw InputError("reconstruct.clock.apply_max_std_us must be positive");
+  CheckRange("reconstruct.clock.apply_max_std_us", apply_max_std_us, 0.0, 1e7);
+  CheckRange("reconstruct.clock.apply_min_change_us", apply_min_change_us, 0.0, 1e7);
+  CheckRange("reconstruct.clock.restart_min_change_us", restart_min_change_us, 0.0, 1e7);
+  if (!(max_offset_us > 0)) throw InputError("reconstruct.clock.max_offset_us must be positive");
+  CheckRange("reconstruct.clock.max_offset_us", max_offset_us, 0.0, 1e7);
+  if (!(jump_threshold_us > 0)) throw InputError("reconstruct.clock.jump_threshold_us must be positive");
+  CheckRange("reconstruct.clock.jump_threshold_us", jump_threshold_us, 0.0, 1e7);
 }
 
 void RealtimeSolverConfig::Check() const {

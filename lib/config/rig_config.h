@@ -66,6 +66,22 @@ struct RealtimeSolverConfig {
   void Check() const;                         // throws InputError
 };
 
+// Live estimation of the cameras' clock offsets from their tracks (lib/reconstruct/clock_estimator.h,
+// docs/math.md §D.2); YAML reconstruct.clock.* (docs/formats.md lists each key with its unit and bounds).
+struct ClockEstimationConfig {
+  bool estimate = true;                    // estimate the offsets live (false: the configured ones stay)
+  int64_t period_us = 2'000'000;           // µs of message time between estimates, 100 ms..1 h
+  int64_t history_us = 8'000'000;          // µs: raw samples of this span (newest) enter an estimate, 1 s..10 min
+  int64_t min_history_us = 3'000'000;      // µs: a camera joins once it has samples over this span, 0..history_us
+  int max_points = 12;                     // tracks per camera (spread over the tags), 1..1000
+  double apply_max_std_us = 500;           // µs: an estimate applies once every camera's 1-sigma is below, > 0
+  double apply_min_change_us = 200;        // µs: ... and it moves some offset by more than this, >= 0
+  double restart_min_change_us = 2000;     // µs: a change this large restarts the reconstruction, >= 0
+  double max_offset_us = 200'000;          // µs: bound on one estimate's correction, (0, 10 s]
+  double jump_threshold_us = 10'000;       // µs: a frame interval off its seq x period by more is a clock jump, > 0
+  void Check() const;                      // throws InputError
+};
+
 struct ReconstructConfig {
   int window = 60;                  // F: synchronised frames per window
   int step = 10;                    // S: solve every S synchronised frames
@@ -92,6 +108,7 @@ struct ReconstructConfig {
   bool live_async_solve = true;             // live: solve on worker threads (ingest never waits)
   double live_refine_budget_ms = 25.0;      // live: wall-clock budget of a window's refinement (0 = none)
   RealtimeSolverConfig solver;
+  ClockEstimationConfig clock;
 
   void Check() const;               // throws InputError
   void CheckService() const;        // the bounds of the service parameters above (Check() calls it)

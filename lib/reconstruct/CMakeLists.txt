@@ -1,9 +1,9 @@
 # The reconstruction service (docs/architecture.md §1): one part per stage, Reconstructor wires them.
 rigrecon_add_library(reconstruct
   SOURCES continuity.cc input_timeline.cc keyframes.cc sliding_window.cc solver_inputs.cc merge_policy.cc trajectory.cc
-          solve_worker.cc solve_queue.cc messages.cc result_json.cc reconstructor.cc service.cc
+          solve_worker.cc solve_queue.cc messages.cc result_json.cc clock_estimator.cc reconstructor.cc service.cc
   DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes rigrecon::linalg
-       rigrecon::planar Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+       rigrecon::planar rigrecon::timesync Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 
 # The real solvers (lib/planar, lib/refplane) behind the solvers.h seam.
 rigrecon_add_library(reconstruct_solvers SOURCES real_solvers.cc
@@ -32,3 +32,4 @@ set_target_properties(reconstruct_make_scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY
 rigrecon_add_library(reconstruct_gate SOURCES camera_gate.cc DEPS rigrecon::reconstruct rigrecon::io Eigen3::Eigen)
 rigrecon_add_test(reconstruct_camera_gate_test SOURCES camera_gate_test.cc DEPS rigrecon::reconstruct_gate)
 rigrecon_add_test(reconstruct_replay_damage_test SOURCES replay_damage_test.cc DEPS rigrecon::reconstruct_testing)
+rigrecon_add_test(reconstruct_clock_estimator_test SOURCES clock_estimator_test.cc DEPS rigrecon::reconstruct_testing)

@@ -136,6 +136,25 @@ reconstruct_status_t StatusMessage(const StatusReport& r) {
   s.solve_ms_p99 = static_cast<float>(r.solve_ms_p99);
   s.latency_ms_p50 = static_cast<float>(r.latency_ms_p50);
   s.latency_ms_p99 = static_cast<float>(r.latency_ms_p99);
+  const std::size_t n = r.camera_ids.size();
+  auto per_camera = [n](std::vector<double> v, double missing) {
+    v.resize(n, missing);
+    return v;
+  };
+  s.clock_state = r.clock_state;
+  s.clock_status = r.clock_status;
+  s.clock_message = r.clock_message;
+  s.clock_offset_us = per_camera(r.clock_offset_us, 0.0);
+  s.clock_offset_std_us = per_camera(r.clock_offset_std_us, -1.0);
+  s.clock_estimate_us = per_camera(r.clock_estimate_us, 0.0);
+  s.clock_estimate_std_us = per_camera(r.clock_estimate_std_us, -1.0);
+  s.clock_camera_state = r.clock_camera_state;
+  s.clock_camera_state.resize(n, "configured");
+  s.clock_estimates = r.clock_estimates;
+  s.clock_applied = r.clock_applied;
+  s.clock_jumps = r.clock_jumps;
+  s.clock_estimate_ms_p50 = static_cast<float>(r.clock_estimate_ms_p50);
+  s.clock_estimate_ms_p99 = static_cast<float>(r.clock_estimate_ms_p99);
   return s;
 }
 

@@ -49,6 +49,13 @@ struct StatusReport {
   std::string last_planar_status, last_refplane_status;
   double solve_ms_p50 = 0, solve_ms_p99 = 0;              // 0 when deterministic
   double latency_ms_p50 = 0, latency_ms_p99 = 0;
+  // Clock offsets (clock_estimator.h): per camera (camera_ids order; missing entries are published as
+  // configured: offset 0, std -1, state "configured").
+  std::string clock_state = "disabled", clock_status, clock_message;
+  std::vector<double> clock_offset_us, clock_offset_std_us, clock_estimate_us, clock_estimate_std_us;
+  std::vector<std::string> clock_camera_state;
+  int64_t clock_estimates = 0, clock_applied = 0, clock_jumps = 0;
+  double clock_estimate_ms_p50 = 0, clock_estimate_ms_p99 = 0;
 };
 reconstruct_status_t StatusMessage(const StatusReport& report);
 

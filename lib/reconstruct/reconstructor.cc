@@ -59,6 +59,18 @@ MergePolicy MakeMergePolicy(const config::ReconstructConfig& r) {
           r.reanchor_min_rig_rms_px};
 }
 
+std::vector<std::string> ConfiguredIds(const config::RigConfig& rig) {
+  std::vector<std::string> ids;
+  for (const auto& c : rig.cameras) ids.push_back(c.id);
+  return ids;
+}
+
+std::vector<int64_t> ConfiguredOffsets(const config::RigConfig& rig) {
+  std::vector<int64_t> offsets;
+  for (const auto& c : rig.cameras) offsets.push_back(c.clock_offset_us);
+  return offsets;
+}
+
 // Checked before any member is built from it.
 const config::RigConfig& Checked(const config::RigConfig& rig) {
   rig.Check();
@@ -84,6 +96,8 @@ Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions 
       sync_(MakeSyncOptions(rig)),
       window_(MakeWindowOptions(rig.reconstruct)),
       trajectory_(rig.reconstruct.max_trajectory_frames),
+      clocks_(rig.reconstruct.clock, ConfiguredIds(rig),
+             ConfiguredOffsets(rig), {rig.tags.object_ids.begin(), rig.tags.object_ids.end()}),
       queue_(options.async_solve) {
   RIGRECON_CHECK(planar_ != nullptr);
   RIGRECON_CHECK(sink_ != nullptr);
@@ -143,6 +157,7 @@ void Reconstructor::StartOver() {
   last_window_.reset();
   last_ok_window_.reset();
   std::fill(last_frame_utime_.begin(), last_frame_utime_.end(), 0);
+  clocks_.Reset();  // the configured offsets again, as sync_ has them
 }
 
 void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&) {
@@ -158,8 +173,32 @@ void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&
     for (int c = 0; c < 4; ++c) points[sync::PointId(d.id, c)] = Eigen::Vector2d(d.corners[c][0], d.corners[c][1]);
     points[sync::PointId(d.id, -1)] = Eigen::Vector2d(d.center[0], d.center[1]);
   }
+  if (const auto moved = clocks_.Observe(k, frame.utime, frame.seq, points)) sync_.SetClockOffset(k, *moved);
   sync_.Add(frame.camera_id, frame.utime, frame.seq, std::move(points));
   for (sync::SyncedFrame& f : sync_.Poll()) OnSynced(std::move(f));
+  if (clocks_.Due()) EstimateClocks();
+}
+
+void Reconstructor::EstimateClocks() {
+  std::shared_ptr<ClockJob> job = clocks_.Prepare();
+  if (!job) return;
+  queue_.Submit(SolveQueue::Lane::kClock, [job] { ClockEstimator::Execute(job.get()); },
+                [this, job] { CompleteClock(*job); });
+}
+
+// New offsets re-stamp the frames still in the synchroniser; a large change also starts a new reconstruction
+// (window history, rig estimate, trajectory: all built on the old clocks). Counters and seqs continue.
+void Reconstructor::CompleteClock(const ClockJob& job) {
+  const ClockDecision d = clocks_.Complete(job, options_.deterministic);
+  for (const auto& [k, offset] : d.new_offsets) sync_.SetClockOffset(k, offset);
+  if (!d.note.empty()) GetLogger("reconstruct")->info("{}", d.note);
+  if (!d.restart) return;
+  ++clock_epoch_;
+  window_ = SlidingWindow(MakeWindowOptions(rig_cfg_.reconstruct));
+  rig_ = AccumulatedRig{};
+  trajectory_ = Trajectory(rig_cfg_.reconstruct.max_trajectory_frames);
+  last_window_.reset();
+  last_ok_window_.reset();
 }
 
 void Reconstructor::OnSynced(sync::SyncedFrame frame) {
@@ -175,6 +214,7 @@ struct Reconstructor::PlanarJob {
   int64_t window_utime = 0;           // µs, rig clock, newest synchronised frame of the window
   int64_t newest_exposure_utime = 0;  // µs, its newest exposure (latency reference)
   bool after_finish = false;          // solved by Finish(): not a live latency sample
+  int64_t clock_epoch = 0;            // a window prepared before new clock offsets restarted is not merged
   double prepare_ms = 0, prepare_cpu_ms = 0;
   planar::PlanarResult estimate;      // filled by ExecutePlanar
   double execute_ms = 0, execute_cpu_ms = 0;
@@ -226,6 +266,7 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
   job->window_utime = window_.newest().utime;
   job->newest_exposure_utime = window_.newest().newest_exposure_utime;
   job->after_finish = finished_;
+  job->clock_epoch = clock_epoch_;
   return job;
 }
 
@@ -253,7 +294,7 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
   ++stats_.windows;
   std::string note;
   planar::PlanarResult published = e;
-  if (e.ok()) {
+  if (e.ok() && job->clock_epoch == clock_epoch_) {
     ++stats_.windows_ok;
     e.solution = planar::ToAxisFrame(e.solution);
     MergeDecision decision = DecideMerge(e, rig_, merge_policy_);
@@ -369,6 +410,7 @@ reconstruct_status_t Reconstructor::MakeStatus(const std::string& st) {
   }
   r.latency_ms_p50 = latency_ms_.Percentile(50);
   r.latency_ms_p99 = latency_ms_.Percentile(99);
+  AddClockReport(clocks_, &r);
   return StatusMessage(r);
 }
 

@@ -11,6 +11,8 @@
 //   merge    DecideMerge / ApplyMerge (merge_policy.h): every OK window aligned to the accumulated rig
 //            estimate (continuity.h, docs/math.md §A.9) and merged, re-anchored or rejected
 //   poses    Trajectory (trajectory.h): every synchronised frame's pose from the accumulated cameras
+//   clock    ClockEstimator (clock_estimator.h, docs/math.md §D.4): the cameras' clock offsets re-estimated from
+//            their raw tracks on the SolveQueue's clock lane, applied to the synchroniser once certain
 //   publish  messages.h: planar_motion_t per window, refplane_t per reference-plane solve, reconstruct_status_t
 //            every status_period_us (message time in replay). A status other than OK is published, not hidden.
 //
@@ -37,6 +39,7 @@
 #include "bus/tag_frame_validator.h"
 #include "common/percentiles.h"
 #include "config/rig_config.h"
+#include "reconstruct/clock_estimator.h"
 #include "reconstruct/continuity.h"
 #include "reconstruct/merge_policy.h"
 #include "reconstruct/result_json.h"
@@ -109,7 +112,7 @@ class Reconstructor {
   void Tick();
   // Async: publishes the solves the workers have finished (Tick() calls it). No-op otherwise.
   void PollCompletions();
-  // Async: blocks until both workers are idle, then PollCompletions() (tests; a replay-like async run).
+  // Async: blocks until every worker is idle, then PollCompletions() (tests; a replay-like async run).
   void WaitForSolves();
   // Async: readable when a solve has finished (an eventfd; poll() it next to the bus). -1 otherwise.
   int completion_fd() const { return queue_.fd(); }
@@ -126,6 +129,7 @@ class Reconstructor {
   std::string state() const;
   reconstruct_status_t MakeStatus(const std::string& state);
   std::optional<planar::PlanarResult> last_window() const { return last_window_; }
+  const ClockEstimator& clock_estimator() const { return clocks_; }
 
  private:
   struct PlanarJob;
@@ -144,6 +148,9 @@ class Reconstructor {
   // The TAGS_ validator behind InputTimeline (input_timeline.h): a replay starting over -> StartOver().
   bus::Validator<tag_frame_t> TimelineValidator();
   void StartOver();
+  // Clock offsets (clock_estimator.h): an estimate on the clock lane, and what its result changes.
+  void EstimateClocks();
+  void CompleteClock(const ClockJob& job);
 
   // Configuration and collaborators.
   config::RigConfig rig_cfg_;
@@ -175,6 +182,8 @@ class Reconstructor {
   RecentSamples solve_ms_{64}, latency_ms_{64};
   ReconstructorStats stats_;
   bool finished_ = false;
+  ClockEstimator clocks_;
+  int64_t clock_epoch_ = 0;  // +1 when new clock offsets restart the reconstruction
   SolveQueue queue_;  // last: its workers stop before the rest goes
 };
 

@@ -243,7 +243,9 @@ TEST(Reconstructor, ClockOffsetsAreRecoveredWhenConfigured) {
   SyntheticRig rig(so);
   const auto events = ToEvents(rig.Events());
   const auto good = RunPipeline(rig, rig.Config(30, 10, /*configure_offsets=*/true), events);
-  const auto bad = RunPipeline(rig, rig.Config(30, 10, /*configure_offsets=*/false), events);
+  config::RigConfig unconfigured = rig.Config(30, 10, /*configure_offsets=*/false);
+  unconfigured.reconstruct.clock.estimate = false;  // what they cost unestimated (clock_service_test: estimated)
+  const auto bad = RunPipeline(rig, unconfigured, events);
   const TrajectoryError eg = Score(rig, good->estimate);
   EXPECT_LT(eg.max_angle, 2e-3);
   EXPECT_LT(good->estimate.rms_px, 0.05);

@@ -18,6 +18,7 @@ SolveQueue::SolveQueue(bool async) : async_(async) {
   if (fd_ < 0) throw InputError(std::string("reconstruct: eventfd: ") + std::strerror(errno));
   workers_[static_cast<int>(Lane::kRefplane)] = std::make_unique<SolveWorker>("rr-refplane");
   workers_[static_cast<int>(Lane::kPlanar)] = std::make_unique<SolveWorker>("rr-planar");
+  workers_[static_cast<int>(Lane::kClock)] = std::make_unique<SolveWorker>("rr-clock");
 }
 
 SolveQueue::~SolveQueue() {
@@ -53,7 +54,7 @@ void SolveQueue::Poll() {
   if (fd_ < 0) return;
   uint64_t count = 0;
   [[maybe_unused]] const ssize_t n = read(fd_, &count, sizeof count);  // non-blocking: resets the counter
-  std::array<std::vector<std::function<void()>>, 2> done;
+  std::array<std::vector<std::function<void()>>, kNumLanes> done;
   {
     std::lock_guard<std::mutex> lock(mu_);
     for (std::size_t l = 0; l < done.size(); ++l) done[l].swap(done_[l]);

@@ -1,7 +1,7 @@
 // The asynchronous solve queue of the reconstruction service (docs/architecture.md §1, stage 4): where a
 // window's solve runs and how its result comes back to the event loop.
 //
-// Two lanes (planar, reference plane), each one SolveWorker thread (solve_worker.h: one job running, at most
+// Three lanes (planar, reference plane, clock offsets), each one SolveWorker thread (solve_worker.h: one job running, at most
 // one waiting, a newer job supersedes a waiting one). A job is `work` (runs on the lane's worker; touches only
 // the job's own data and its solver) and `complete` (runs on the loop thread, in Poll(): merging, publishing).
 // Finished jobs are announced on an eventfd that the loop polls next to the bus (fd()). Inline mode (replay,
@@ -21,9 +21,10 @@ namespace rigrecon::reconstruct {
 class SolveQueue {
  public:
   // Poll() completes the lanes in this order.
-  enum class Lane { kRefplane = 0, kPlanar = 1 };
+  enum class Lane { kRefplane = 0, kPlanar = 1, kClock = 2 };  // kClock: clock offsets (clock_estimator.h)
+  static constexpr std::size_t kNumLanes = 3;
 
-  // async: starts the two workers and the eventfd (throws InputError if the eventfd cannot be made).
+  // async: starts the workers (one per lane) and the eventfd (throws InputError if the eventfd cannot be made).
   explicit SolveQueue(bool async);
   ~SolveQueue();  // stops the workers; completions not yet polled are dropped
   SolveQueue(const SolveQueue&) = delete;
@@ -35,7 +36,7 @@ class SolveQueue {
   bool Busy(Lane lane) const;
   // Runs the completions of the jobs finished so far (loop thread). No-op when nothing finished.
   void Poll();
-  // Async: blocks until both lanes are idle, then Poll(). Inline: no-op.
+  // Async: blocks until every lane is idle, then Poll(). Inline: no-op.
   void WaitIdle();
   // Async -> inline: if `finish_waiting`, lets waiting jobs run first; then stops the workers (a job still
   // waiting is dropped, a running one finishes), polls, and from then on every Submit runs inline.
@@ -48,8 +49,8 @@ class SolveQueue {
   bool async_;
   int fd_ = -1;
   std::mutex mu_;
-  std::array<std::vector<std::function<void()>>, 2> done_;  // per lane, filled by the workers
-  std::array<std::unique_ptr<SolveWorker>, 2> workers_;     // last: stopped before the rest goes
+  std::array<std::vector<std::function<void()>>, kNumLanes> done_;  // per lane, filled by the workers
+  std::array<std::unique_ptr<SolveWorker>, kNumLanes> workers_;     // last: stopped before the rest goes
 };
 
 }  // namespace rigrecon::reconstruct

@@ -129,6 +129,22 @@ FrameSynchronizer::AddResult FrameSynchronizer::Add(const std::string& camera, i
   return AddResult::kAdded;
 }
 
+void FrameSynchronizer::SetClockOffset(int camera_index, int64_t offset_us) {
+  RIGRECON_CHECK(camera_index >= 0 && camera_index < static_cast<int>(cams_.size()));
+  RIGRECON_CHECK(offset_us >= -SyncOptions::kMaxClockOffsetUs && offset_us <= SyncOptions::kMaxClockOffsetUs);
+  Camera& cam = cams_[static_cast<std::size_t>(camera_index)];
+  const int64_t shift = cam.offset_us - offset_us;  // rig time of every frame of this camera moves by this
+  cam.offset_us = offset_us;
+  if (shift == 0) return;
+  for (Frame& f : cam.frames) f.utime += shift;
+  if (cam.stats.newest_utime != 0) cam.stats.newest_utime += shift;
+  newest_any_ = 0;
+  for (const Camera& c : cams_) {
+    if (!c.frames.empty()) newest_any_ = std::max(newest_any_, c.frames.back().utime);
+    newest_any_ = std::max(newest_any_, c.stats.newest_utime);
+  }
+}
+
 bool FrameSynchronizer::Ready(int64_t t, bool flushing) const {
   if (!started_ || newest_any_ < t) return false;
   if (flushing) return true;

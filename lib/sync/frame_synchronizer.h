@@ -94,6 +94,12 @@ class FrameSynchronizer {
   // End of stream: emits every remaining grid time that has data, as if all cameras were late.
   std::vector<SyncedFrame> Flush();
 
+  // Changes a camera's clock offset from now on (the live clock estimation, docs/math.md §D.2): its buffered
+  // frames move to the rig times the new offset gives (camera_utime - offset_us); frames already emitted stay as
+  // they were. Bounds as SyncOptions::clock_offset_us (CHECKed). The options() keep the configured offsets.
+  void SetClockOffset(int camera_index, int64_t offset_us);
+  int64_t clock_offset_us(int camera_index) const { return cams_[static_cast<std::size_t>(camera_index)].offset_us; }
+
   const SyncOptions& options() const { return options_; }
   const CameraSyncStats& stats(int camera_index) const { return cams_[static_cast<std::size_t>(camera_index)].stats; }
   int CameraIndex(const std::string& camera) const;  // -1 if unknown

@@ -76,11 +76,13 @@ SyntheticRig::SyntheticRig(SceneOptions options) : options_(std::move(options)) 
 
 double SyntheticRig::Angle(int64_t rig_utime) const {
   const double s = static_cast<double>(rig_utime - Origin()) * 1e-6;
+  if (options_.straight_line) return 0.4;
   return 0.9 * std::sin(0.8 * s) + 0.3 * s;
 }
 
 Eigen::Vector2d SyntheticRig::Translation(int64_t rig_utime) const {
   const double s = static_cast<double>(rig_utime - Origin()) * 1e-6;
+  if (options_.straight_line) return {-0.3 + 0.06 * s, 0.1 - 0.03 * s};
   return {0.35 * std::sin(1.1 * s + 0.3), 0.25 * std::sin(1.7 * s)};
 }
 

@@ -45,6 +45,8 @@ struct SceneOptions {
   int64_t transport_delay_us = 5000;             // exposure -> arrival (log event time)
   uint32_t seed = 1;
   int width = 640, height = 480;
+  bool straight_line = false;                    // constant-speed straight line without rotation instead of the
+                                                 // swinging motion (clock offsets unobservable, docs/math.md §D.2)
 };
 
 struct LogEvent {

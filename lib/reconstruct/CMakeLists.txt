@@ -33,3 +33,4 @@ rigrecon_add_library(reconstruct_gate SOURCES camera_gate.cc DEPS rigrecon::reco
 rigrecon_add_test(reconstruct_camera_gate_test SOURCES camera_gate_test.cc DEPS rigrecon::reconstruct_gate)
 rigrecon_add_test(reconstruct_replay_damage_test SOURCES replay_damage_test.cc DEPS rigrecon::reconstruct_testing)
 rigrecon_add_test(reconstruct_clock_estimator_test SOURCES clock_estimator_test.cc DEPS rigrecon::reconstruct_testing)
+rigrecon_add_test(reconstruct_clock_service_test SOURCES clock_service_test.cc DEPS rigrecon::reconstruct_testing)

@@ -227,6 +227,7 @@ ClockDecision ClockEstimator::Complete(const ClockJob& job, bool deterministic) 
   last_message_ = sum.message;
   // The latest estimate per camera, absolute (camera clock minus rig clock), applied or not.
   double max_std = 0, max_change = 0;
+  bool significant = false;  // some correction exceeds apply_min_change_us and twice its std
   for (std::size_t i = 0; i < job.cameras.size() && i < sum.cameras.size(); ++i) {
     ClockCameraState& cam = cams_[static_cast<std::size_t>(job.cameras[i])];
     const timesync::CameraTimeOffset& e = sum.cameras[i];
@@ -236,6 +237,7 @@ ClockDecision ClockEstimator::Complete(const ClockJob& job, bool deterministic) 
     if (i > 0) {
       max_std = std::max(max_std, finite ? e.std_us : HUGE_VAL);
       max_change = std::max(max_change, finite ? std::abs(e.offset_us) : HUGE_VAL);
+      significant = significant || (finite && std::abs(e.offset_us) > std::max(cfg_.apply_min_change_us, 2 * e.std_us));
     }
   }
   if (!sum.IsOk()) {
@@ -248,7 +250,7 @@ ClockDecision ClockEstimator::Complete(const ClockJob& job, bool deterministic) 
     d.note = "clock offsets not applied: a std of " + Us(max_std) + " is not below reconstruct.clock.apply_max_std_us";
     return d;
   }
-  const bool apply = max_change > cfg_.apply_min_change_us;
+  const bool apply = significant;
   for (std::size_t i = 0; i < job.cameras.size(); ++i) {
     const int k = job.cameras[i];
     ClockCameraState& cam = cams_[static_cast<std::size_t>(k)];

@@ -14,7 +14,7 @@
 // estimator, Complete (loop thread) decides:
 //   - not OK (degenerate motion, bound reached, ...): reported (state unobservable / failed), not applied;
 //   - OK but some camera's std >= apply_max_std_us: reported (uncertain), not applied;
-//   - OK, every std below and some |d_k| > apply_min_change_us: applied (the synchroniser re-stamps the
+//   - OK, every std below and some |d_k| > max(apply_min_change_us, 2 std_k): applied (the synchroniser re-stamps the
 //     camera's frames); |d_k| >= restart_min_change_us also restarts the reconstruction, since the window history
 //     and the rig estimate were built on clocks that far off;
 //   - otherwise the offsets in use are confirmed (their std becomes the new estimate's).

@@ -121,15 +121,12 @@ TEST(ClockEstimator, ClockStepIsDetectedMovedAndReestimated) {
   SceneOptions so;
   so.duration_s = 16;
   so.clock_offset_us = {0, 21'000, -33'000, 14'000};
-  const SyntheticRig rig(so);
   // Camera 2's host clock steps forward by 45 ms at 8 s (its frames keep their seq).
   constexpr int64_t kStep = 45'000;
-  std::vector<tag_frame_t> frames = rig.frames();
-  for (tag_frame_t& f : frames) {
-    if (f.camera_id == "cam2" && f.utime - so.start_utime > 8'000'000) f.utime += kStep;
-  }
+  so.clock_steps = {{2, 8.0, kStep}};
+  const SyntheticRig rig(so);
   ClockEstimator est = MakeEstimator(rig);
-  const Fed fed = Feed(frames, so.start_utime, &est);
+  const Fed fed = Feed(rig.frames(), so.start_utime, &est);
   ASSERT_EQ(fed.moved.size(), 1u);
   EXPECT_EQ(fed.moved[0].first, 2);
   EXPECT_EQ(est.jumps(), 1);

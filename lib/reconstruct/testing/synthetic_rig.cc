@@ -125,6 +125,7 @@ void SyntheticRig::Generate() {
       if (options_.drop_probability > 0 && uni(rng) < options_.drop_probability) continue;
       tag_frame_t f{};
       f.utime = rig_utime + options_.clock_offset_us[static_cast<std::size_t>(k)];
+      for (const ClockStep& c : options_.clock_steps) f.utime += (c.camera == k && s >= c.at_s) ? c.step_us : 0;
       f.seq = my_seq;
       f.camera_id = CameraId(k);
       f.width = options_.width;

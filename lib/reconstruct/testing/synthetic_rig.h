@@ -30,6 +30,12 @@ struct Outage {
   double from_s = 0, to_s = 0;  // s since the start: no frames; afterwards the daemon restarts with seq 0
 };
 
+struct ClockStep {
+  int camera = 0;
+  double at_s = 0;     // s since the start: from this exposure on, the camera's stamps are `step_us` later
+  int64_t step_us = 0; // (its host clock stepped; seq continues)
+};
+
 struct SceneOptions {
   int num_cameras = 4;
   double fps = 30;
@@ -42,6 +48,7 @@ struct SceneOptions {
   double noise_px = 0;                           // Gaussian pixel noise (sigma)
   double drop_probability = 0;                   // per frame, seq still advances (a gap)
   std::vector<Outage> outages;
+  std::vector<ClockStep> clock_steps;
   int64_t transport_delay_us = 5000;             // exposure -> arrival (log event time)
   uint32_t seed = 1;
   int width = 640, height = 480;

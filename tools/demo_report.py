@@ -20,6 +20,8 @@ BOUNDS_BY_PRESET = {
         "trajectory_rel": 0.05,                  # RMS trajectory error / RMS spread of the true trajectory
         "reprojection_rms_px": 3.0,              # planar solution's reprojection RMS
         "frames_dropped_frac": 0.02,             # TAGS frames lost on the bus (sequence gaps / expected)
+        "clock_offset_error_us_max": 5000.0,     # live clock offset estimate vs the rendered offsets (untold);
+                                                 # the affine model's bias on this perspective rig: 1-3 ms
     },
     "small": {
         "camera_direction_error_deg_max": 5.0,
@@ -27,6 +29,7 @@ BOUNDS_BY_PRESET = {
         "trajectory_rel": 0.25,
         "reprojection_rms_px": 3.0,
         "frames_dropped_frac": 0.05,
+        "clock_offset_error_us_max": 5000.0,
     },
 }
 BOUNDS = BOUNDS_BY_PRESET["default"]
@@ -106,6 +109,36 @@ def kill_test_rows(out, logs):
     return {"rows": rows, "checks": checks, "bounds": bounds}
 
 
+def clock_offset_rows(out, result):
+    """True (rendered, rig/groundtruth.json) vs estimated (the service's live estimate in planar_result.json)
+    clock offsets, each relative to the first camera; None when the service was told the offsets."""
+    service_rig = os.path.join(out, "rig", "rig_service.yaml")
+    truth = load(os.path.join(out, "rig", "groundtruth.json")) if os.path.exists(service_rig) else None
+    if not truth:
+        return None
+    true = [(c["id"], c.get("clock_offset_us", 0)) for c in truth.get("cameras", [])]
+    if not true or all(off == 0 for _, off in true):
+        return None
+    est = {c["id"]: c for c in result.get("cameras", []) if "clock_offset_us" in c}
+    rows, worst = [], 0.0
+    ref_id, ref_true = true[0]
+    for cam, off in true:
+        t = off - ref_true
+        e = est.get(cam)
+        if e is None:
+            rows.append((f"clock offset {cam} - {ref_id}: true / estimated", f"{t / 1000:.2f} / none ms", None))
+            worst = float("inf")
+            continue
+        err = e["clock_offset_us"] - t
+        worst = max(worst, abs(err))
+        rows.append((f"clock offset {cam} - {ref_id}: true / estimated +- std",
+                     f"{t / 1000:.2f} / {e['clock_offset_us'] / 1000:.2f} +- {e.get('clock_offset_std_us', 0) / 1000:.2f} ms",
+                     None))
+    rows.append(("clock offset error (worst camera)", f"{worst:.0f} us", BOUNDS["clock_offset_error_us_max"]))
+    return {"rows": rows, "checks": {"clock_offset_error_us_max": worst},
+            "bounds": {"clock_offset_error_us_max": BOUNDS["clock_offset_error_us_max"]}}
+
+
 def main():
     out, preset = sys.argv[1], (sys.argv[2] if len(sys.argv) > 2 else "default")
     global BOUNDS
@@ -157,7 +190,12 @@ def main():
         "reprojection_rms_px": rms,
         "frames_dropped_frac": drop_frac,
     }
-    bounds = dict(BOUNDS)
+    bounds = {k: v for k, v in BOUNDS.items() if k in checks}
+    clocks = clock_offset_rows(out, result)
+    if clocks:
+        rows += clocks["rows"]
+        checks.update(clocks["checks"])
+        bounds.update(clocks["bounds"])
     kill = kill_test_rows(out, logs)
     if kill:
         rows += kill["rows"]

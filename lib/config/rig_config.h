@@ -76,7 +76,7 @@ struct ClockEstimationConfig {
   int max_points = 12;                     // tracks per camera (spread over the tags), 1..1000
   double apply_max_std_us = 500;           // µs: an estimate applies once every camera's 1-sigma is below, > 0
   double apply_min_change_us = 200;        // µs: ... and it moves some offset by more than this (and 2 std), >= 0
-  double restart_min_change_us = 2000;     // µs: a change this large restarts the reconstruction, >= 0
+  double restart_min_change_us = 10000;    // µs: a change this large restarts the reconstruction, >= 0
   double max_offset_us = 200'000;          // µs: bound on one estimate's correction, (0, 10 s]
   double jump_threshold_us = 10'000;       // µs: a frame interval off its seq x period by more is a clock jump, > 0
   void Check() const;                      // throws InputError

@@ -177,6 +177,29 @@ TEST(RigConfig, ReconstructValuesAreBounded) {
   ExpectError("reconstruct: {solver: {planar_max_iterations: 0}}", "planar_max_iterations");
   ExpectError("reconstruct: {solver: {planar_tolerance: 1}}", "unknown key 'planar_tolerance'");
   ExpectError("reconstruct: {merge_gate: 1}", "unknown key 'merge_gate'");
+  ExpectError("reconstruct: {clock: {period_us: 10}}", "reconstruct.clock.period_us");
+  ExpectError("reconstruct: {clock: {min_history_us: 9000000}}", "reconstruct.clock.min_history_us");
+  ExpectError("reconstruct: {clock: {apply_max_std_us: 0}}", "apply_max_std_us must be positive");
+  ExpectError("reconstruct: {clock: {jump_threshold_us: .nan}}", "jump_threshold_us");
+  ExpectError("reconstruct: {clock: {estimated: true}}", "unknown key 'estimated'");
+}
+
+TEST(RigConfig, ClockEstimationKeysParseAndPrint) {
+  const RigConfig c = ParseRigConfig(
+      "cameras: [{id: cam0, source: cam0}]\nreconstruct: {clock: {estimate: false, period_us: 5000000, max_points: 20,"
+      " apply_max_std_us: 300}}", "/x");
+  EXPECT_FALSE(c.reconstruct.clock.estimate);
+  EXPECT_EQ(c.reconstruct.clock.period_us, 5'000'000);
+  EXPECT_EQ(c.reconstruct.clock.max_points, 20);
+  EXPECT_EQ(c.reconstruct.clock.apply_max_std_us, 300);
+  EXPECT_EQ(c.reconstruct.clock.history_us, ClockEstimationConfig{}.history_us);
+  const std::string yaml = RigConfigToYaml(c);
+  for (const char* key : {"clock:", "estimate: false", "period_us: 5000000", "jump_threshold_us: 10000"}) {
+    EXPECT_NE(yaml.find(key), std::string::npos) << key << " not in\n" << yaml;
+  }
+  const RigConfig again = ParseRigConfig(yaml, "/x");
+  EXPECT_EQ(again.reconstruct.clock.max_points, 20);
+  EXPECT_FALSE(again.reconstruct.clock.estimate);
 }
 
 TEST(RigConfig, DetectorChecksAreTheDetectorsOwn) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <map>
 #include <sstream>
 #include <utility>
@@ -123,12 +124,7 @@ std::optional<int64_t> ClockEstimator::Observe(int k, int64_t camera_utime, int6
   s.last_utime = camera_utime;
   s.last_seq = seq;
 
-  Frame f;
-  f.utime = camera_utime;
-  for (const auto& [id, uv] : points) {
-    if (object_tags_.count(TagOfPoint(id)) != 0 && uv.allFinite()) f.points.emplace(id, uv);
-  }
-  if (!f.points.empty() && (s.frames.empty() || camera_utime > s.frames.back().utime)) s.frames.push_back(std::move(f));
+  if (s.frames.empty() || camera_utime > s.frames.back().utime) s.frames.push_back({camera_utime, seq, points});
   while (!s.frames.empty() && s.frames.front().utime < camera_utime - cfg_.history_us) s.frames.pop_front();
 
   newest_rig_utime_ = std::max(newest_rig_utime_, camera_utime - cam.offset_us);
@@ -151,7 +147,9 @@ std::shared_ptr<ClockJob> ClockEstimator::Prepare() {
     // tag first; within a tag longest track first (ties: point id order).
     std::map<std::string, int> count;
     for (const Frame& f : s.frames) {
-      for (const auto& [id, uv] : f.points) ++count[id];
+      for (const auto& [id, uv] : f.points) {
+        if (object_tags_.count(TagOfPoint(id)) != 0 && uv.allFinite()) ++count[id];
+      }
     }
     std::map<int, std::vector<std::pair<int, std::string>>> by_tag;  // tag -> (-samples, id), sorted below
     // Tracks seen in under a third of the frames are left out: short tracks carry little timing and their
@@ -185,7 +183,7 @@ std::shared_ptr<ClockJob> ClockEstimator::Prepare() {
       track.id = id;
       for (const Frame& f : s.frames) {
         const auto it = f.points.find(id);
-        if (it != f.points.end()) track.samples.push_back({f.utime - offset, it->second.x(), it->second.y()});
+        if (it != f.points.end() && it->second.allFinite()) track.samples.push_back({f.utime - offset, it->second.x(), it->second.y()});
       }
       tracks.points.push_back(std::move(track));
     }
@@ -204,10 +202,29 @@ std::shared_ptr<ClockJob> ClockEstimator::Prepare() {
   return job;
 }
 
+std::vector<ClockEstimator::RawFrame> ClockEstimator::History() const {
+  std::vector<RawFrame> out;
+  for (std::size_t k = 0; k < streams_.size(); ++k) {
+    for (const Frame& f : streams_[k].frames) out.push_back({static_cast<int>(k), f.utime, f.seq, &f.points});
+  }
+  auto rig_time = [this](const RawFrame& f) { return f.camera_utime - cams_[static_cast<std::size_t>(f.camera)].offset_us; };
+  std::stable_sort(out.begin(), out.end(), [&](const RawFrame& a, const RawFrame& b) {
+    return rig_time(a) != rig_time(b) ? rig_time(a) < rig_time(b) : a.camera < b.camera;
+  });
+  return out;
+}
+
 void ClockEstimator::Execute(ClockJob* job) {
+  auto cpu_ms = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+  };
   const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = cpu_ms();
   timesync::EstimateTimeOffsets(job->problem, job->options, &job->summary);
   job->execute_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
+  job->execute_cpu_ms = cpu_ms() - cpu0;
 }
 
 ClockDecision ClockEstimator::Complete(const ClockJob& job, bool deterministic) {
@@ -216,6 +233,7 @@ ClockDecision ClockEstimator::Complete(const ClockJob& job, bool deterministic) 
   ++estimates_;
   estimate_ms_.Add(deterministic ? 0.0 : job.execute_ms);
   all_estimate_ms_.push_back(job.execute_ms);
+  all_estimate_cpu_ms_.push_back(job.execute_cpu_ms);
   for (std::size_t i = 0; i < job.cameras.size(); ++i) {
     if (streams_[static_cast<std::size_t>(job.cameras[i])].generation != job.generation[i]) {
       d.note = "clock offsets: estimate discarded (a camera's clock jumped while it ran)";
@@ -272,6 +290,15 @@ ClockDecision ClockEstimator::Complete(const ClockJob& job, bool deterministic) 
              "): " + sum.BriefReport();
   }
   return d;
+}
+
+void AddClockOffsets(const ClockEstimator& clocks, planar::PlanarResult* result) {
+  const ClockCameraState* first = nullptr;
+  for (const ClockCameraState& c : clocks.cameras()) {
+    if (c.offset_std_us < 0) continue;  // still the configured value
+    if (first == nullptr) first = &c;
+    result->clock_offsets[c.id] = {static_cast<double>(c.offset_us - first->offset_us), c.offset_std_us};
+  }
 }
 
 void AddClockReport(const ClockEstimator& clocks, StatusReport* r) {

@@ -2,8 +2,8 @@
 // docs/architecture.md §1 "clock"): the service starts from the configured clock_offset_us and refines them
 // from the tracks alone with the batch estimator (lib/timesync, docs/math.md §D.2).
 //
-// Data: per camera the raw tag frames it received (object points only: static points carry no timing), on its
-// own clock, over the last `history_us`: the estimator must see raw samples at their own times, not the
+// Data: per camera the raw tag frames it received (estimates use the object points only: static points carry no
+// timing), on its own clock, over the last `history_us`: the estimator must see raw samples at their own times, not the
 // synchroniser's interpolated grid (§D.2 "the trap"). An estimate's problem puts every sample on the rig clock
 // with the offsets in use (camera_utime - c_k), so the estimated d_k are corrections: c_k <- c_k + d_k. The
 // reference of an estimate is the first camera (configuration order) with data; its offset defines the rig
@@ -16,7 +16,8 @@
 //   - OK but some camera's std >= apply_max_std_us: reported (uncertain), not applied;
 //   - OK, every std below and some |d_k| > max(apply_min_change_us, 2 std_k): applied (the synchroniser re-stamps the
 //     camera's frames); |d_k| >= restart_min_change_us also restarts the reconstruction, since the window history
-//     and the rig estimate were built on clocks that far off;
+//     and the rig estimate were built on clocks that far off (the service re-synchronises the frames held here,
+//     History(), so the new history is not empty);
 //   - otherwise the offsets in use are confirmed (their std becomes the new estimate's).
 // Clock jumps: per camera the median frame interval per seq step; a frame whose interval differs from
 // (seq step x median) by more than jump_threshold_us (at most 10 seq steps) is a clock step: the camera's
@@ -64,6 +65,7 @@ struct ClockJob {
   timesync::TimeOffsetOptions options;
   timesync::TimeOffsetSummary summary;     // filled by Execute
   double execute_ms = 0;                   // wall clock
+  double execute_cpu_ms = 0;               // CPU clock of the thread that ran it
 };
 
 // What Complete asks the service to do.
@@ -92,6 +94,14 @@ class ClockEstimator {
   static void Execute(ClockJob* job);
   // Loop thread: updates the states and returns what to apply.
   ClockDecision Complete(const ClockJob& job, bool deterministic);
+  // The frames held (every camera since its last jump, at most history_us), in rig-time order with the offsets in
+  // use: what the service re-synchronises when new offsets restart the reconstruction. Valid until the next call.
+  struct RawFrame {
+    int camera = 0;
+    int64_t camera_utime = 0, seq = 0;
+    const sync::PointMap* points = nullptr;
+  };
+  std::vector<RawFrame> History() const;
   // Back to the configured offsets and no samples (the service starts over on a new timeline).
   void Reset();
 
@@ -104,15 +114,18 @@ class ClockEstimator {
   int64_t applied() const { return applied_; }
   int64_t jumps() const { return jumps_; }
   const RecentSamples& estimate_ms() const { return estimate_ms_; }
-  std::vector<double> all_estimate_ms() const { return all_estimate_ms_; }  // every estimate, in order
+  // Every estimate's wall / thread-CPU time (ms), in order (benchmarks).
+  const std::vector<double>& all_estimate_ms() const { return all_estimate_ms_; }
+  const std::vector<double>& all_estimate_cpu_ms() const { return all_estimate_cpu_ms_; }
 
  private:
   struct Frame {
     int64_t utime = 0;  // camera clock
-    sync::PointMap points;
+    int64_t seq = 0;
+    sync::PointMap points;  // every point of the frame (Prepare uses the object points)
   };
   struct Stream {
-    std::deque<Frame> frames;       // ascending utime, object points only
+    std::deque<Frame> frames;       // ascending utime, since the last jump, at most history_us
     std::deque<double> intervals;   // recent frame intervals per seq step (µs)
     int64_t last_utime = 0, last_seq = -1;
     bool have_last = false;
@@ -131,8 +144,13 @@ class ClockEstimator {
   bool in_flight_ = false;
   int64_t estimates_ = 0, applied_ = 0, jumps_ = 0;
   RecentSamples estimate_ms_{64};
-  std::vector<double> all_estimate_ms_;
+  std::vector<double> all_estimate_ms_, all_estimate_cpu_ms_;
 };
+
+// The live estimate in the final result (planar::PlanarResult::clock_offsets, the batch tool's layout): per
+// camera whose offset came from an estimate (and the reference), its offset minus the first such camera's and
+// its std. Nothing when no estimate was applied or confirmed.
+void AddClockOffsets(const ClockEstimator& clocks, planar::PlanarResult* result);
 
 // The estimator's part of the status (StatusReport's clock_* fields, per camera in the estimator's order, which
 // is the report's camera_ids order).

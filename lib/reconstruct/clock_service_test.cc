@@ -74,7 +74,9 @@ TEST(ClockService, UnconfiguredOffsetsEstimatedWithinTenSecondsAndReconstruction
   so.seed = 3;
   so.clock_offset_us = {12'000, 45'333, -21'000, 58'000};  // up to 2 frame periods apart, never told
   const SyntheticRig rig(so);
-  const auto told = RunPipeline(rig, rig.Config(30, 10, /*configure_offsets=*/true));
+  config::RigConfig told_cfg = rig.Config(30, 10, /*configure_offsets=*/true);
+  told_cfg.reconstruct.clock.estimate = true;  // the same service, told: estimates confirm, never move them far
+  const auto told = RunPipeline(rig, told_cfg);
   const auto found = RunPipeline(rig, rig.Config(30, 10, /*configure_offsets=*/false));
   ASSERT_FALSE(found->sink.status.empty());
   const reconstruct_status_t& last = found->sink.status.back();
@@ -130,7 +132,9 @@ TEST(ClockService, ClockStepOfOneCameraIsDetectedAndReestimated) {
   so.clock_offset_us = {0, 21'000, -33'000, 14'000};
   so.clock_steps = {{2, 8.0, 45'000}};  // camera 2's host clock steps by 45 ms at 8 s
   const SyntheticRig rig(so);
-  const auto run = RunPipeline(rig, rig.Config(30, 10, /*configure_offsets=*/true));
+  config::RigConfig cfg = rig.Config(30, 10, /*configure_offsets=*/true);
+  cfg.reconstruct.clock.estimate = true;
+  const auto run = RunPipeline(rig, cfg);
   const reconstruct_status_t& last = run->sink.status.back();
   std::vector<int64_t> after = so.clock_offset_us;
   after[2] += 45'000;

@@ -194,7 +194,16 @@ void Reconstructor::CompleteClock(const ClockJob& job) {
   if (!d.note.empty()) GetLogger("reconstruct")->info("{}", d.note);
   if (!d.restart) return;
   ++clock_epoch_;
+  // The history again from the raw frames held by the estimator, synchronised with the new offsets (no window is
+  // solved on the way; the next frame makes one due).
+  sync::SyncOptions so = MakeSyncOptions(rig_cfg_);
+  for (const ClockCameraState& c : clocks_.cameras()) so.clock_offset_us[c.id] = c.offset_us;
+  sync_ = sync::FrameSynchronizer(so);
   window_ = SlidingWindow(MakeWindowOptions(rig_cfg_.reconstruct));
+  for (const ClockEstimator::RawFrame& f : clocks_.History()) {
+    sync_.Add(context_.camera_ids[static_cast<std::size_t>(f.camera)], f.camera_utime, f.seq, *f.points);
+    for (sync::SyncedFrame& s : sync_.Poll()) window_.Add(std::move(s));
+  }
   rig_ = AccumulatedRig{};
   trajectory_ = Trajectory(rig_cfg_.reconstruct.max_trajectory_frames);
   last_window_.reset();
@@ -450,7 +459,9 @@ planar::PlanarResult Reconstructor::RigEstimate() const {
   in.windows = stats_.windows;
   in.window_size = rig_cfg_.reconstruct.window;
   for (double ms : stats_.solve_ms) in.total_solve_ms += ms;
-  return RigEstimateResult(in);
+  planar::PlanarResult result = RigEstimateResult(in);
+  AddClockOffsets(clocks_, &result);
+  return result;
 }
 
 }  // namespace rigrecon::reconstruct

@@ -198,6 +198,9 @@ config::RigConfig SyntheticRig::Config(int window, int step, bool configure_offs
   c.reconstruct.keyframe_history = std::max(window, 300);
   c.reconstruct.refine = true;
   c.reconstruct.max_buffer_frames = 64;
+  // Told the true offsets, the live estimation (on by default) could only confirm them: off, to keep the tests
+  // that are not about it fast (lib/reconstruct/clock_*_test.cc turn it on where they need it).
+  c.reconstruct.clock.estimate = !configure_offsets;
   return c;
 }
 

@@ -66,7 +66,8 @@ class SyntheticRig {
  public:
   explicit SyntheticRig(SceneOptions options);
 
-  // A rig configuration for this scene (window F, step S; the clock offsets are configured only if asked).
+  // A rig configuration for this scene (window F, step S; the clock offsets are configured only if asked, and
+  // estimated live, reconstruct.clock.estimate, only if not).
   config::RigConfig Config(int window = 30, int step = 10, bool configure_offsets = true) const;
   // Every frame of every camera, in arrival order (exposure + transport delay).
   const std::vector<tag_frame_t>& frames() const { return frames_; }

@@ -3,7 +3,7 @@
 # synthetic tag frames in real time (reconstruct_live_feeder), the service with the rig's default window
 # (F 60, S 10, history 600). Prints the service's own summary (latency exposure -> publish p50/p99 and window
 # time p50/p99) and the last RECONSTRUCT_STATUS counters.
-# usage: [NO_REFPLANE=1] bench/reconstruct/live_latency_bench.sh BUILD_DIR [DURATION_S]
+# usage: [NO_REFPLANE=1] [CLOCK_ESTIMATE=1] bench/reconstruct/live_latency_bench.sh BUILD_DIR [DURATION_S]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 source "$root/tests/netns/netns.sh"
@@ -16,6 +16,9 @@ dir=$(mktemp -d)
 sed -i 's/keyframe_history: .*/keyframe_history: 600/' "$dir/rig.yaml"
 # NO_REFPLANE=1: without the reference tag (planar solver only).
 [[ "${NO_REFPLANE:-0}" == 1 ]] && sed -i '/reference_id:/d' "$dir/rig.yaml"
+# CLOCK_ESTIMATE=1: with the live clock-offset estimation (reconstruct.clock.estimate; the scene's rig is told
+# the true offsets, so it is off there by default).
+[[ "${CLOCK_ESTIMATE:-0}" == 1 ]] && sed -i -E 's/^( *)estimate: false/\1estimate: true/' "$dir/rig.yaml"
 "$build/bin/rigrecon-reconstruct" --config "$dir/rig.yaml" --out-log "$dir/results.lcm" 2>"$dir/service.log" &
 pid=$!
 sleep 0.3
@@ -24,3 +27,4 @@ sleep 0.5
 kill -TERM $pid
 wait $pid
 grep -E "stopped|listening" "$dir/service.log"
+echo "clock estimates logged: $(grep -cE 'clock offsets (applied|not applied)' "$dir/service.log" || true)"

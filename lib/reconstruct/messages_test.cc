@@ -125,6 +125,23 @@ TEST(Messages, Status) {
   EXPECT_EQ(s.window_fill, 7);
   EXPECT_EQ(s.last_planar_status, "OK");
   EXPECT_EQ(s.latency_ms_p99, 40.0f);
+  // Clock fields (appended): per camera, defaults for cameras the report has nothing for.
+  EXPECT_EQ(s.clock_state, "disabled");
+  ASSERT_EQ(s.clock_offset_us.size(), 2u);
+  EXPECT_EQ(s.clock_offset_std_us[1], -1.0);
+  EXPECT_EQ(s.clock_camera_state[0], "configured");
+  r.clock_state = "applied";
+  r.clock_offset_us = {0, 33000};
+  r.clock_offset_std_us = {0, 120};
+  r.clock_camera_state = {"reference", "estimated"};
+  r.clock_applied = 1;
+  const reconstruct_status_t c = StatusMessage(r);
+  EXPECT_EQ(c.clock_state, "applied");
+  EXPECT_EQ(c.clock_offset_us[1], 33000);
+  EXPECT_EQ(c.clock_offset_std_us[1], 120);
+  EXPECT_EQ(c.clock_estimate_std_us[1], -1.0);  // not given: none
+  EXPECT_EQ(c.clock_camera_state[1], "estimated");
+  EXPECT_EQ(c.clock_applied, 1);
 }
 
 }  // namespace

@@ -113,6 +113,30 @@ TEST(FrameSynchronizer, SubtractsConfiguredClockOffsets) {
   EXPECT_NEAR(bad[1].points[1].at("0:0").x(), 17.0, 1e-12);
 }
 
+// The live clock estimation changes a camera's offset mid-stream: buffered frames move with it, later grid
+// times are exact again.
+TEST(FrameSynchronizer, SetClockOffsetRestampsBufferedFrames) {
+  FrameSynchronizer s(TwoCameras());  // told 0, but cam1's clock is 3 ms ahead
+  for (int n = 0; n < 2; ++n) {
+    s.Add("cam0", 1000 + 10000 * n, n, Linear(1000 + 10000 * n));
+    s.Add("cam1", 8000 + 10000 * n, n, Linear(5000 + 10000 * n));
+  }
+  EXPECT_EQ(s.clock_offset_us(1), 0);
+  s.SetClockOffset(1, 3000);
+  EXPECT_EQ(s.clock_offset_us(1), 3000);
+  for (int n = 2; n < 5; ++n) {
+    s.Add("cam0", 1000 + 10000 * n, n, Linear(1000 + 10000 * n));
+    s.Add("cam1", 8000 + 10000 * n, n, Linear(5000 + 10000 * n));
+  }
+  const auto out = s.Poll();
+  ASSERT_GE(out.size(), 3u);
+  for (const SyncedFrame& f : out) {
+    if (f.points[1].empty()) continue;
+    EXPECT_NEAR(f.points[1].at("0:0").x(), static_cast<double>(f.utime) / 1000.0, 1e-12) << f.utime;
+  }
+  EXPECT_EQ(s.stats(1).newest_utime, 45000);  // rig clock with the new offset
+}
+
 TEST(FrameSynchronizer, MissingWhenABracketIsBeyondTheTolerance) {
   FrameSynchronizer s(TwoCameras());  // tolerance 15 ms
   // cam0 drops its frames at 11000 and 21000: the bracket of 20000 is (1000, 31000), 19 ms and 11 ms away.

@@ -11,17 +11,18 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/percentiles.h"
 #include "reconstruct/reconstructor.h"
 #include "reconstruct/service.h"
 #include "reconstruct/testing/synthetic_rig.h"
 
 namespace {
 
-double Pct(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(p / 100.0 * static_cast<double>(v.size())));
-  return v[i];
+// Nearest-rank percentile (common/percentiles.h) of every value.
+double Pct(const std::vector<double>& v, double p) {
+  rigrecon::RecentSamples r(std::max<std::size_t>(1, v.size()));
+  for (double x : v) r.Add(x);
+  return r.Percentile(p);
 }
 
 double Sum(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }

@@ -170,6 +170,15 @@ inline reconstruct_status_t MakeReconstructStatus() {
   s.solve_ms_p99 = 2;
   s.latency_ms_p50 = 10;
   s.latency_ms_p99 = 20;
+  s.clock_state = "applied";
+  s.clock_status = "OK";
+  s.clock_offset_us = {0, 1250.5};  // per camera (num_cameras)
+  s.clock_offset_std_us = {0, 12.5};
+  s.clock_estimate_us = {0, 1251};
+  s.clock_estimate_std_us = {0, 12};
+  s.clock_camera_state = {"reference", "estimated"};
+  s.clock_estimates = 3;
+  s.clock_applied = 1;
   return s;
 }
 

@@ -504,6 +504,46 @@ bool Fail(PerspectivePlanarSummary* s, PlanarMotionStatus status, const std::str
 
 }  // namespace
 
+bool JudgePerspectiveMotion(const PerspectivePlanarSolution& solution, const PerspectivePlanarOptions& options,
+                            PlanarMotionStatus* status, std::string* message) {
+  const Eigen::Index F = solution.angle.size();
+  *status = PlanarMotionStatus::kOk;
+  message->clear();
+  double spread = 0.0;
+  for (Eigen::Index f = 0; f < F; ++f) spread = std::max(spread, std::abs(solution.angle[f]));
+  if (spread < options.min_rotation_rad) {
+    std::ostringstream os;
+    os << "the object does not rotate (largest angle from frame 0: " << spread * 180.0 / M_PI
+       << " deg in the perspective estimate); rotation and the cameras' relative placement are unobservable";
+    *status = PlanarMotionStatus::kNoRotation;
+    *message = os.str();
+    return false;
+  }
+  // t_f = c - R(alpha_f) s0 for a fixed rig point c of object point s0: linear LS in (c, s0).
+  Eigen::MatrixXd A(2 * F, 4);
+  Eigen::VectorXd b(2 * F);
+  for (Eigen::Index f = 0; f < F; ++f) {
+    A.block<2, 2>(2 * f, 0).setIdentity();
+    A.block<2, 2>(2 * f, 2) = -PlanarRotation(solution.angle[f]);
+    b.segment<2>(2 * f) = solution.t.col(f);
+  }
+  const Eigen::VectorXd x = A.colPivHouseholderQr().solve(b);
+  const double res = (A * x - b).norm();
+  const Eigen::Vector2d tm = solution.t.rowwise().mean();
+  const double spread_t = (solution.t.colwise() - tm).norm();
+  if (!(res > options.min_free_translation * spread_t) || spread_t == 0.0) {
+    std::ostringstream os;
+    os << "the translation is a function of the angle (rotation about a fixed point: turntable or driving on a "
+          "circle; residual "
+       << res / std::max(spread_t, 1e-300) << " of the spread in the perspective estimate): each camera's "
+       << "placement about that point is unobservable";
+    *status = PlanarMotionStatus::kRotationWithoutFreeTranslation;
+    *message = os.str();
+    return false;
+  }
+  return true;
+}
+
 bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const PerspectivePlanarOptions& options,
                                   PerspectivePlanarSolution* solution, PerspectivePlanarSummary* summary) {
   const auto t_start = Clock::now();
@@ -683,35 +723,11 @@ bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const
     return finish(Fail(summary, PlanarMotionStatus::kNumericalFailure, "non-finite result or a point behind a camera"));
 
   // 5. Degeneracy judged on the perspective estimate.
-  double spread = 0.0;
-  for (Eigen::Index f = 0; f < F; ++f) spread = std::max(spread, std::abs(best_solution.angle[f]));
-  if (spread < options.min_rotation_rad) {
-    std::ostringstream os;
-    os << "the object does not rotate (largest angle from frame 0: " << spread * 180.0 / M_PI
-       << " deg in the perspective estimate); rotation and the cameras' relative placement are unobservable";
-    return finish(Fail(summary, PlanarMotionStatus::kNoRotation, os.str()));
-  }
   {
-    // t_f = c - R(alpha_f) s0 for a fixed rig point c of object point s0: linear LS in (c, s0).
-    Eigen::MatrixXd A(2 * F, 4);
-    Eigen::VectorXd b(2 * F);
-    for (Eigen::Index f = 0; f < F; ++f) {
-      A.block<2, 2>(2 * f, 0).setIdentity();
-      A.block<2, 2>(2 * f, 2) = -PlanarRotation(best_solution.angle[f]);
-      b.segment<2>(2 * f) = best_solution.t.col(f);
-    }
-    const Eigen::VectorXd x = A.colPivHouseholderQr().solve(b);
-    const double res = (A * x - b).norm();
-    const Eigen::Vector2d tm = best_solution.t.rowwise().mean();
-    const double spread_t = (best_solution.t.colwise() - tm).norm();
-    if (!(res > options.min_free_translation * spread_t) || spread_t == 0.0) {
-      std::ostringstream os;
-      os << "the translation is a function of the angle (rotation about a fixed point: turntable or driving on a "
-            "circle; residual "
-         << res / std::max(spread_t, 1e-300) << " of the spread in the perspective estimate): each camera's "
-         << "placement about that point is unobservable";
-      return finish(Fail(summary, PlanarMotionStatus::kRotationWithoutFreeTranslation, os.str()));
-    }
+    PlanarMotionStatus status = PlanarMotionStatus::kOk;
+    std::string message;
+    if (!JudgePerspectiveMotion(best_solution, options, &status, &message))
+      return finish(Fail(summary, status, message));
   }
 
   if (K >= 2) summary->ambiguities.push_back({PlanarAmbiguity::kAxisTranslationPerCamera, ""});

@@ -137,6 +137,12 @@ Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& solu
                                            const camera::CameraModel& intrinsics, int camera_index);
 double PerspectiveReprojectionRms(const PerspectivePlanarProblem& problem, const PerspectivePlanarSolution& solution);
 
+// Degeneracy judged on a perspective estimate in the output gauge (docs/math.md §D.3): kNoRotation when every
+// |alpha_f| < options.min_rotation_rad, kRotationWithoutFreeTranslation when t_f = c - R(alpha_f) s0 explains the
+// translations to within options.min_free_translation of their spread. True (status kOk) otherwise.
+bool JudgePerspectiveMotion(const PerspectivePlanarSolution& solution, const PerspectivePlanarOptions& options,
+                            PlanarMotionStatus* status, std::string* message);
+
 // Smallest depth X_c[2] of any point of any camera at any frame (> 0 for a valid solution).
 double MinimumDepth(const PerspectivePlanarSolution& solution);
 

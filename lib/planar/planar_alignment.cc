@@ -164,6 +164,21 @@ void ApplyGauge(const PlanarGauge& g, PlanarMotionSolution* s) {
     c.P.col(3) -= Cn * Eigen::Vector3d(g.d_P.x(), g.d_P.y(), bk);
     c.P.leftCols<3>() = Cn;
     c.rho /= sig;
+    if (c.perspective) {
+      // X' = G3 X + (d_P, beta_k). Proper (eps = eps_k = 1, A_P = sig Rz): X_c' = sig X_c = R Rz^T (X' - d) + sig t
+      // images the same. A mirror has no perspective counterpart (points would go behind the camera): dropped.
+      Eigen::Matrix4d& T = c.perspective->T_camera_rig;
+      if (g.eps * ek > 0 && sig > 0.0) {
+        Eigen::Matrix3d Rz = Eigen::Matrix3d::Identity();
+        Rz.topLeftCorner<2, 2>() = A_P / sig;
+        const Eigen::Matrix3d R = T.topLeftCorner<3, 3>() * Rz.transpose();
+        const Eigen::Vector3d t = sig * T.topRightCorner<3, 1>() - R * Eigen::Vector3d(g.d_P.x(), g.d_P.y(), bk);
+        T.topLeftCorner<3, 3>() = R;
+        T.topRightCorner<3, 1>() = t;
+      } else {
+        c.perspective.reset();
+      }
+    }
   }
 }
 
@@ -174,6 +189,7 @@ PlanarMotionSolution ToAxisFrame(const PlanarMotionSolution& s) {
   for (auto& c : out.cameras) {
     c.points = U * c.points;
     c.P.leftCols<3>() = c.P.leftCols<3>() * U.transpose();
+    if (c.perspective) c.perspective->T_camera_rig.topLeftCorner<3, 3>() *= U.transpose();
   }
   out.axis = Eigen::Vector3d::UnitZ();
   out.plane_basis << 1, 0, 0, 1, 0, 0;

@@ -6,6 +6,9 @@
 //   world frame   X' = (A_P x + d_P, sig eps_k z + beta_k)       A_P = R(phi) A_S
 //   motion        alpha' = phi + eps alpha,   t' = A_P t + d_P - R(alpha') d_S
 //   cameras       C' = C G3^-1, G3 = blkdiag(A_P, sig eps_k);  b' = b - C' (d_P, beta_k)
+//   perspective   (PlanarCameraSolution::perspective, docs/math.md §D.3; only eps = eps_k = 1, A_P = sig Rz)
+//                 T_camera_rig' = [R Rz^T, sig t - R Rz^T (d_P, beta_k)] (the optical frame scales with the rig;
+//                 images unchanged); a mirror gauge drops the perspective part (no perspective counterpart)
 // eps = -1 is the global mirror (sense of rotation), eps_k / beta_k the per-camera mirror through the plane and
 // shift along the axis.
 #pragma once

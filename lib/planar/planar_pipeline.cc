@@ -10,6 +10,7 @@
 
 #include "common/check.h"
 #include "linalg/linalg.h"
+#include "planar/perspective_window.h"
 
 namespace rigrecon::planar {
 namespace {
@@ -37,14 +38,51 @@ PlanarResult FromClosedForm(const PlanarMotionSummary& summary) {
 const char* CameraModelName(PlanarCameraModel model) {
   switch (model) {
     case PlanarCameraModel::kAffine: return "affine";
+    case PlanarCameraModel::kPerspective: return "perspective";
   }
   return "unknown";
 }
 
+std::optional<PlanarCameraModel> CameraModelFromName(const std::string& name) {
+  for (PlanarCameraModel m : {PlanarCameraModel::kAffine, PlanarCameraModel::kPerspective})
+    if (name == CameraModelName(m)) return m;
+  return std::nullopt;
+}
+
+PlanarCameraModel ChooseCameraModel(const std::string& requested, const io::Observations& obs) {
+  std::set<std::string> with_frames;
+  for (const auto& f : obs.frames) with_frames.insert(f.camera);
+  std::string without_k;
+  for (const auto& c : obs.cameras)
+    if (with_frames.count(c.id) && !c.K && without_k.empty()) without_k = c.id;
+  if (requested == "auto") return without_k.empty() ? PlanarCameraModel::kPerspective : PlanarCameraModel::kAffine;
+  const std::optional<PlanarCameraModel> m = CameraModelFromName(requested);
+  if (!m) throw InputError("--model: '" + requested + "' is not one of perspective, affine, auto");
+  if (*m == PlanarCameraModel::kPerspective && !without_k.empty())
+    throw InputError("--model perspective: camera '" + without_k + "' has no K (intrinsics) in the observations");
+  return *m;
+}
+
+std::map<std::string, camera::CameraModel> IntrinsicsOf(const io::Observations& obs) {
+  std::map<std::string, camera::CameraModel> out;
+  for (const auto& c : obs.cameras)
+    if (const std::optional<camera::CameraModel> m = c.Model()) out[c.id] = *m;
+  return out;
+}
+
 void PlanarPipelineOptions::Check() const {
-  if (camera_model != PlanarCameraModel::kAffine)
-    throw InputError("PlanarPipelineOptions: camera_model '" + std::string(CameraModelName(camera_model)) +
-                     "' is not available");
+  if (!CameraModelFromName(CameraModelName(camera_model)))
+    throw InputError("PlanarPipelineOptions: unknown camera_model");
+  if (camera_model == PlanarCameraModel::kPerspective) {
+    perspective.Check();
+    for (const auto& [id, m] : intrinsics) {
+      const std::string why = m.Validate();
+      if (!why.empty()) throw InputError("PlanarPipelineOptions: intrinsics of camera '" + id + "': " + why);
+    }
+    if (!(tag_size >= 0.0) || !std::isfinite(tag_size)) throw InputError("PlanarPipelineOptions: tag_size must be >= 0");
+    if (!(perspective_max_warm_rms_px > 0.0) || !std::isfinite(perspective_max_warm_rms_px))
+      throw InputError("PlanarPipelineOptions: perspective_max_warm_rms_px must be > 0");
+  }
   motion.Check();
   refinement.Check();
   if (!(time_budget_ms >= 0.0) || !std::isfinite(time_budget_ms))
@@ -95,6 +133,7 @@ PlanarResult FailedPlanarResult(PlanarMotionStatus status, std::string message) 
 }
 
 PlanarResult SolvePlanarWindow(const PlanarMotionProblem& problem, const PlanarPipelineOptions& options) {
+  if (options.camera_model == PlanarCameraModel::kPerspective) return SolvePerspectiveWindow(problem, options);
   PlanarMotionSolution closed;
   PlanarMotionSummary summary;
   SolvePlanarMotion(problem, options.motion, &closed, &summary);

@@ -17,10 +17,14 @@
 //   * a kTrigIllConditioned closed form becomes OK only when its refinement reaches the noise floor.
 //   A result carries a solution only when it is OK (never an absurd answer labelled otherwise).
 //
-// Extension points (not implemented yet): Options::camera_model selects the camera model of the closed form
-// and the refinement (the perspective model of lib/planar/perspective_* plugs in here); per-camera clock
-// offsets shift each camera's observation times before BuildPlanarProblem matches frames (the problem's
-// utimes are on the rig clock).
+// Camera models (Options::camera_model): kAffine is the above; kPerspective (docs/math.md §D.3) solves the window
+// with lib/planar/perspective_solver.h (multi-start bundle adjustment; Options::intrinsics gives every camera's
+// K and lens) or, with `refine` and a warm start whose cameras are perspective, by a bundle adjustment from the
+// warm start alone, accepted when its RMS is at most Options::perspective_max_warm_rms_px (else the cold
+// solve). Its statuses are judged in the perspective model. Each camera then carries its pose and intrinsics
+// (PlanarCameraSolution::perspective) and, for the consumers of the affine model, P and rho of its affine
+// approximation (PerspectiveAffineApproximation). Per-camera clock offsets shift each camera's observation
+// times before BuildPlanarProblem matches frames (the problem's utimes are on the rig clock).
 #pragma once
 
 #include <optional>
@@ -28,16 +32,27 @@
 #include <string>
 #include <vector>
 
+#include "camera/camera_model.h"
 #include "io/observations.h"
+#include "planar/perspective_solver.h"
 #include "planar/planar_refinement.h"
 #include "planar/planar_solver.h"
 
 namespace rigrecon::planar {
 
 enum class PlanarCameraModel {
-  kAffine,  // static affine cameras (the paper's model, docs/math.md §A.0)
+  kAffine,       // static affine cameras (the paper's model, docs/math.md §A.0)
+  kPerspective,  // static calibrated perspective cameras with lens distortion (docs/math.md §D.3)
 };
-const char* CameraModelName(PlanarCameraModel model);  // "affine"
+const char* CameraModelName(PlanarCameraModel model);  // "affine", "perspective"
+std::optional<PlanarCameraModel> CameraModelFromName(const std::string& name);  // inverse; nullopt if unknown
+
+// The model of a solve from the user's request "affine", "perspective" or "auto" (perspective when every camera
+// that has frames in `obs` has K, else affine). Throws InputError for an unknown request, and for "perspective"
+// when a camera lacks K (naming it).
+PlanarCameraModel ChooseCameraModel(const std::string& requested, const io::Observations& obs);
+// The intrinsics of the cameras of `obs` that have K, by camera id (the perspective model's Options::intrinsics).
+std::map<std::string, camera::CameraModel> IntrinsicsOf(const io::Observations& obs);
 
 struct PlanarPipelineOptions {
   PlanarCameraModel camera_model = PlanarCameraModel::kAffine;
@@ -52,6 +67,14 @@ struct PlanarPipelineOptions {
   // Wall-clock budget of all refinements of one window, ms; 0 = none. Results then depend on the machine's
   // speed: live use only.
   double time_budget_ms = 0.0;
+
+  // Perspective model only (camera_model == kPerspective): every camera's intrinsics by id (K, lens), the side of
+  // the object tags' border square (m; > 0: tag-corner points "<tag>:<k>" give the metric scale, docs/math.md
+  // §D.3), the solver's settings, and the acceptance of a warm-started bundle adjustment (px RMS).
+  std::map<std::string, camera::CameraModel> intrinsics;
+  double tag_size = 0.0;
+  PerspectivePlanarOptions perspective;
+  double perspective_max_warm_rms_px = 2.0;
 
   void Check() const;  // throws rigrecon::InputError naming the bad field
 };
@@ -72,6 +95,10 @@ struct PlanarClockOffset {
 };
 
 struct PlanarResult {
+  PlanarCameraModel model = PlanarCameraModel::kAffine;  // the cameras of `solution` (perspective: each has
+                                                         // PlanarCameraSolution::perspective)
+  std::string units = "arbitrary";  // perspective: "m" when scaled by the tag size, else "arbitrary"; affine: the
+                                    // solver's arbitrary unit (mean rho = 1 px per unit)
   PlanarMotionStatus status = PlanarMotionStatus::kNumericalFailure;
   std::string message;
   std::vector<PlanarAmbiguityEntry> ambiguities;
@@ -90,6 +117,8 @@ struct PlanarResult {
   int num_points_given = 0, num_points_used = 0;  // (camera, point) pairs
   PlanarMotionSummary closed_form;
   std::optional<PlanarRefineSummary> refinement;  // of the published refinement, or of the last one tried
+  std::optional<PerspectivePlanarSummary> perspective;     // perspective model: the cold solve's summary
+  std::optional<PerspectiveRefineReport> perspective_warm;  // perspective model: the warm-started adjustment
   PlanarRefinedFrom refined_from = PlanarRefinedFrom::kNotRefined;
 
   bool ok() const { return status == PlanarMotionStatus::kOk; }
@@ -125,5 +154,11 @@ void AttachProblemBuild(const PlanarProblemBuild& build, PlanarResult* result);
 // (x_f = C (R(alpha_f) s + (t_f, 0)) + b is linear in s: 2F equations, 3 unknowns). False when incomplete.
 bool WarmStartSolution(const PlanarMotionProblem& problem, const PlanarMotionSolution& initial,
                        PlanarMotionSolution* out);
+
+// The affine approximation of a perspective camera (docs/math.md §D.3): the first-order expansion of
+// u(X) = K distort(X_c[0:2] / X_c[2]) about the point X0 on its optical axis at depth `depth` (rig units, > 0):
+// P[:, :3] = du/dX_rig (2x3), P[:, 3] = u(X0) - P[:, :3] X0, rho = the RMS singular value of P[:, :3] (the
+// scaled-orthographic rho when P is one). Writes camera->P and camera->rho; needs camera->perspective.
+void PerspectiveAffineApproximation(double depth, PlanarCameraSolution* camera);
 
 }  // namespace rigrecon::planar

@@ -44,6 +44,8 @@
 
 #include <Eigen/Core>
 
+#include "camera/camera_model.h"
+
 namespace rigrecon::planar {
 
 // Image tracks of one camera over the F frames of a window.
@@ -149,6 +151,15 @@ struct PlanarAmbiguityEntry {
 // "kind" or "kind:camera" (the JSON spelling, PlanarResult::AmbiguityStrings) -> entry; nullopt if unknown.
 std::optional<PlanarAmbiguityEntry> AmbiguityFromString(const std::string& text);
 
+// A camera of a perspective result (PlanarCameraModel::kPerspective, planar_pipeline.h; docs/math.md §D.3): its
+// intrinsics exactly as given (K in rigrecon's pixel convention, lens distortion) and its pose. A pixel of object
+// point s at frame f: u = K distort(X_c[0:2] / X_c[2]), X_c = T_camera_rig [R(axis, alpha_f) s + V t_f; 1].
+struct PlanarPerspectiveCamera {
+  camera::CameraModel intrinsics;
+  Eigen::Matrix4d T_camera_rig = Eigen::Matrix4d::Identity();  // rig-frame points -> optical frame (x right,
+                                                               // y down, z forward)
+};
+
 struct PlanarCameraSolution {
   std::string id;
   Eigen::Matrix<double, 2, 4> P = Eigen::Matrix<double, 2, 4>::Zero();  // px <- world; [Pi^T | w | b]
@@ -156,6 +167,9 @@ struct PlanarCameraSolution {
   std::vector<std::string> point_ids;      // N_k
   Eigen::Matrix3Xd points;                 // 3 x N_k, object frame
   bool heights_observable = true;          // false: camera looks along the axis (A.7)
+  // Set only by the perspective model: then P and rho above are its affine approximation (planar_pipeline.h,
+  // PerspectiveAffineApproximation), kept so that every consumer of the affine model keeps working.
+  std::optional<PlanarPerspectiveCamera> perspective;
 
   // Point `id` (object frame), or nullopt (linear search: a camera tracks tens of points).
   std::optional<Eigen::Vector3d> FindPoint(const std::string& id) const;

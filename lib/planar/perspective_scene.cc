@@ -160,4 +160,57 @@ PerspectiveScene MakePerspectiveScene(const PerspectiveSceneOptions& o) {
   return scene;
 }
 
+io::Observations PerspectiveSceneToObservations(const PerspectiveScene& scene) {
+  io::Observations obs;
+  const PlanarMotionProblem& p = scene.problem.observations;
+  for (std::size_t k = 0; k < p.cameras.size(); ++k) {
+    const camera::CameraModel& m = scene.problem.intrinsics[k];
+    io::CameraInfo c{p.cameras[k].id, m.image_size[0], m.image_size[1],
+                     Eigen::Vector4d(m.K[0], m.K[1], m.K[2], m.K[3]), m.distortion};
+    obs.cameras.push_back(std::move(c));
+  }
+  for (std::size_t f = 0; f < p.utimes.size(); ++f)
+    for (const auto& c : p.cameras) {
+      io::ObservationFrame fr;
+      fr.utime = p.utimes[f];
+      fr.camera = c.id;
+      for (std::size_t n = 0; n < c.point_ids.size(); ++n)
+        fr.points[c.point_ids[n]] = Eigen::Vector2d(c.W(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(2 * n)),
+                                                    c.W(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(2 * n + 1)));
+      obs.frames.push_back(std::move(fr));
+    }
+  return obs;
+}
+
+io::GroundTruth PerspectiveSceneToGroundTruth(const PerspectiveScene& scene) {
+  io::GroundTruth gt;
+  gt.units = "m";
+  const PerspectivePlanarSolution& t = scene.truth;
+  for (std::size_t k = 0; k < t.cameras.size(); ++k) {
+    const camera::CameraModel& m = scene.problem.intrinsics[k];
+    io::TruthCamera c;
+    c.id = t.cameras[k].id;
+    c.width = m.image_size[0];
+    c.height = m.image_size[1];
+    c.K = Eigen::Vector4d(m.K[0], m.K[1], m.K[2], m.K[3]);
+    c.T_camera_world = t.cameras[k].T_camera_rig;
+    c.distortion = m.distortion;
+    gt.cameras.push_back(std::move(c));
+    for (std::size_t n = 0; n < t.cameras[k].point_ids.size(); ++n)
+      gt.object_points[t.cameras[k].point_ids[n]] = t.cameras[k].points.col(static_cast<Eigen::Index>(n));
+  }
+  gt.object_tag_size = scene.problem.tag_size;
+  for (std::size_t f = 0; f < t.utimes.size(); ++f) {
+    const auto fi = static_cast<Eigen::Index>(f);
+    io::TruthObjectFrame fr;
+    fr.utime = t.utimes[f];
+    fr.angle = t.angle[fi];
+    fr.t = t.t.col(fi);
+    fr.T_world_object.topLeftCorner<2, 2>() = PlanarRotation(fr.angle);
+    fr.T_world_object.block<2, 1>(0, 3) = fr.t;
+    gt.object_frames.push_back(fr);
+  }
+  return gt;
+}
+
 }  // namespace rigrecon::planar

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "io/groundtruth.h"
+#include "io/observations.h"
 #include "planar/perspective_solver.h"
 #include "planar/planar_scene.h"
 
@@ -49,5 +51,10 @@ PerspectiveScene MakePerspectiveScene(const PerspectiveSceneOptions& options);
 // Re-renders the truth into `problem` with the given noise (fixed seed).
 void RenderPerspective(const PerspectivePlanarSolution& truth, double noise_sigma_px, uint32_t seed,
                        PerspectivePlanarProblem* problem);
+
+// The scene as files (docs/formats.md): observations with every camera's K and lens (one frame per camera and
+// utime), and the ground truth (perspective cameras, world = rig frame, the object's points and frames).
+io::Observations PerspectiveSceneToObservations(const PerspectiveScene& scene);
+io::GroundTruth PerspectiveSceneToGroundTruth(const PerspectiveScene& scene);
 
 }  // namespace rigrecon::planar

@@ -42,4 +42,17 @@ set -e
 [ "$rc" = 2 ] || fail "malformed observations exit code $rc"
 grep -q "unknown camera" "$DIR/err.txt" || fail "message for malformed observations"
 [ "$rc2" = 2 ] || fail "wrong format for eval exit code $rc2"
+# --model perspective on cameras without K: exit 2, one line naming the camera; --model affine keeps the affine
+# output (no "model" key).
+set +e
+"$BIN/rigrecon-solve" planar --in "$DIR/obs.json" --out "$DIR/p.json" --model perspective 2> "$DIR/err3.txt"; rc=$?
+"$BIN/rigrecon-solve" planar --in "$DIR/obs.json" --out "$DIR/p.json" --model fisheye 2> "$DIR/err4.txt"; rc4=$?
+set -e
+[ "$rc" = 2 ] || fail "--model perspective without K exit code $rc"
+grep -q "camera 'cam0' has no K" "$DIR/err3.txt" || fail "message names the camera without K: $(cat "$DIR/err3.txt")"
+[ "$(grep -c error "$DIR/err3.txt")" = 1 ] || fail "one error line"
+[ "$rc4" = 2 ] || fail "--model fisheye exit code $rc4"
+"$BIN/rigrecon-solve" planar --in "$DIR/obs.json" --out "$DIR/a.json" --model affine > /dev/null
+! grep -q '"model"' "$DIR/a.json" || fail "affine output gained a model key"
+cmp -s <(grep -v solve_time_ms "$DIR/a.json") <(grep -v solve_time_ms "$DIR/result.json") || fail "--model affine differs from auto on cameras without K"
 echo "planar batch tools OK"

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <optional>
 
+#include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
 #include "common/check.h"
@@ -31,6 +32,11 @@ OrderedJson Rows(const Matrix& m) {
 std::string PlanarResultToJson(const PlanarResult& r) {
   OrderedJson j;
   j["format"] = "rigrecon.planar_result/1";
+  const bool perspective = r.model == PlanarCameraModel::kPerspective;
+  if (perspective) {  // the affine output stays as it was (no "model": absent = affine)
+    j["model"] = CameraModelName(r.model);
+    j["units"] = r.units;
+  }
   j["status"] = StatusName(r.status);
   j["message"] = r.message;
   j["ambiguities"] = r.AmbiguityStrings();
@@ -46,6 +52,14 @@ std::string PlanarResultToJson(const PlanarResult& r) {
   for (const auto& c : s.cameras) {
     OrderedJson cj;
     cj["id"] = c.id;
+    if (perspective && c.perspective) {
+      const camera::CameraModel& m = c.perspective->intrinsics;
+      if (m.image_size[0] > 0 && m.image_size[1] > 0) cj["image_size"] = {m.image_size[0], m.image_size[1]};
+      cj["K"] = {m.K[0], m.K[1], m.K[2], m.K[3]};
+      if (m.HasDistortion())
+        cj["distortion"] = {{"model", camera::DistortionModelName(m.distortion.model)}, {"coeffs", m.distortion.coeffs}};
+      cj["T_camera_rig"] = Rows(c.perspective->T_camera_rig);
+    }
     cj["P"] = Rows(c.P);
     cj["rho"] = c.rho;
     cj["points"] = OrderedJson::object();
@@ -95,6 +109,17 @@ PlanarResult ParsePlanarResult(const std::string& text, const std::string& what)
   if (!known) throw InputError(what + ": unknown status \"" + status + "\"");
   r.status = *known;
   r.closed_form.status = r.status;
+  if (j.contains("model")) {
+    const std::optional<PlanarCameraModel> model =
+        j["model"].is_string() ? CameraModelFromName(j["model"].get<std::string>()) : std::nullopt;
+    if (!model) throw InputError(what + ": \"model\" must be \"affine\" or \"perspective\"");
+    r.model = *model;
+  }
+  const bool perspective = r.model == PlanarCameraModel::kPerspective;
+  if (j.contains("units")) {
+    if (!j["units"].is_string()) throw InputError(what + ": \"units\" is not a string");
+    r.units = j["units"].get<std::string>();
+  }
   r.message = j.value("message", std::string());
   for (const std::string& a : Strings(j, "ambiguities", what)) {
     const std::optional<PlanarAmbiguityEntry> entry = AmbiguityFromString(a);
@@ -124,8 +149,28 @@ PlanarResult ParsePlanarResult(const std::string& text, const std::string& what)
     if (!cj.is_object() || !cj.contains("id") || !cj["id"].is_string()) throw InputError(what + ": camera without \"id\"");
     c.id = cj["id"].get<std::string>();
     const std::string cw = what + ": camera '" + c.id + "'";
-    if (!cj.contains("P")) throw InputError(cw + ": missing \"P\"");
-    c.P = io::JsonToMatrix(cj["P"], 2, 4, cw + " P");
+    if (perspective) {
+      PlanarPerspectiveCamera pc;
+      if (!cj.contains("K")) throw InputError(cw + ": missing \"K\" (perspective model)");
+      const Eigen::VectorXd K = io::JsonToVector(cj["K"], 4, cw + " K");
+      for (int i = 0; i < 4; ++i) pc.intrinsics.K[static_cast<std::size_t>(i)] = K[i];
+      if (cj.contains("image_size")) {
+        const Eigen::VectorXd wh = io::JsonToVector(cj["image_size"], 2, cw + " image_size");
+        pc.intrinsics.image_size = {static_cast<int>(wh[0]), static_cast<int>(wh[1])};
+      }
+      if (cj.contains("distortion") && !cj["distortion"].is_null())
+        pc.intrinsics.distortion = io::ParseDistortionJson(cj["distortion"], cw);
+      if (const std::string why = pc.intrinsics.Validate(); !why.empty()) throw InputError(cw + ": " + why);
+      if (!cj.contains("T_camera_rig")) throw InputError(cw + ": missing \"T_camera_rig\" (perspective model)");
+      pc.T_camera_rig = io::JsonToMatrix(cj["T_camera_rig"], 4, 4, cw + " T_camera_rig");
+      const Eigen::Matrix3d R = pc.T_camera_rig.topLeftCorner<3, 3>();
+      if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0.0 ||
+          (pc.T_camera_rig.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-12)
+        throw InputError(cw + ": \"T_camera_rig\" is not a rigid transform (rotation, translation; last row 0 0 0 1)");
+      c.perspective = pc;
+    }
+    if (!cj.contains("P") && !perspective) throw InputError(cw + ": missing \"P\"");
+    if (cj.contains("P")) c.P = io::JsonToMatrix(cj["P"], 2, 4, cw + " P");
     c.rho = cj.contains("rho") ? Number(cj, "rho", cw) : 0.0;
     if (!cj.contains("points") || !cj["points"].is_object()) throw InputError(cw + ": missing \"points\" object");
     c.points.resize(3, static_cast<Eigen::Index>(cj["points"].size()));
@@ -184,6 +229,48 @@ PlanarMotionSolution TruthToSolution(const io::GroundTruth& gt) {
     }
     s.cameras.push_back(std::move(cs));
   }
+  return s;
+}
+
+PerspectivePlanarSolution TruthToPerspectiveSolution(const io::GroundTruth& gt,
+                                                     std::vector<camera::CameraModel>* intrinsics) {
+  PerspectivePlanarSolution s;
+  Eigen::Matrix3d U;  // axis-frame coordinates = U * world
+  U << gt.plane_basis.transpose(), gt.axis.transpose();
+  Eigen::Matrix4d T_world_axis = Eigen::Matrix4d::Identity();
+  T_world_axis.topLeftCorner<3, 3>() = U.transpose();
+  const auto F = static_cast<Eigen::Index>(gt.object_frames.size());
+  s.angle.resize(F);
+  s.t.resize(2, F);
+  for (Eigen::Index f = 0; f < F; ++f) {
+    const auto& fr = gt.object_frames[static_cast<std::size_t>(f)];
+    s.utimes.push_back(fr.utime);
+    s.angle[f] = fr.angle;
+    s.t.col(f) = fr.t;
+  }
+  if (intrinsics != nullptr) intrinsics->clear();
+  for (const auto& c : gt.cameras) {
+    if (!c.K || !c.T_camera_world)
+      throw InputError("ground truth: camera '" + c.id + "' is not perspective (no K or T_camera_world) to score against");
+    PerspectiveCameraSolution cs;
+    cs.id = c.id;
+    cs.T_camera_rig = *c.T_camera_world * T_world_axis;
+    cs.points.resize(3, static_cast<Eigen::Index>(gt.object_points.size()));
+    Eigen::Index n = 0;
+    for (const auto& [id, p] : gt.object_points) {
+      cs.point_ids.push_back(id);
+      cs.points.col(n++) = U * p;
+    }
+    s.cameras.push_back(std::move(cs));
+    if (intrinsics != nullptr) {
+      camera::CameraModel m;
+      m.image_size = {c.width, c.height};
+      m.K = {(*c.K)[0], (*c.K)[1], (*c.K)[2], (*c.K)[3]};
+      m.distortion = c.distortion;
+      intrinsics->push_back(m);
+    }
+  }
+  s.units = gt.units;
   return s;
 }
 

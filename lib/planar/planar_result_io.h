@@ -20,5 +20,10 @@ void WritePlanarResult(const PlanarResult& result, const std::string& path);  //
 // Ground truth -> solution layout for scoring (cameras' P_affine, object points by id for every camera, object
 // frames). Throws InputError when a camera has no P_affine.
 PlanarMotionSolution TruthToSolution(const io::GroundTruth& gt);
+// Ground truth -> the perspective solver's layout (docs/math.md §D.3) in the truth's axis frame (axis e3): every
+// camera's T_camera_rig and intrinsics, every object point for every camera (scoring matches by id), the object
+// frames. Throws InputError when a camera is not perspective (no K or T_camera_world).
+PerspectivePlanarSolution TruthToPerspectiveSolution(const io::GroundTruth& gt,
+                                                     std::vector<camera::CameraModel>* intrinsics = nullptr);
 
 }  // namespace rigrecon::planar

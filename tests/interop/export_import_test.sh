@@ -13,7 +13,8 @@ check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; 
 
 "$bin/rigrecon-synth" --out "$d/rig" --preset small --no-images --quiet
 check "rigrecon-synth writes tag roles into observations.json" "grep -q '\"object_ids\"' '$d/rig/observations.json'"
-"$bin/rigrecon-solve" planar --in "$d/rig/observations.json" --out "$d/planar.json" --refine > "$d/solve.txt" 2>&1
+"$bin/rigrecon-solve" planar --in "$d/rig/observations.json" --out "$d/planar.json" --refine --model affine \
+  > "$d/solve.txt" 2>&1
 code=$?
 check "solve planar on the renderer's output is OK ($(tail -1 "$d/solve.txt" | head -c 100))" \
   "[[ $code -eq 0 ]] && grep -q 'status OK' '$d/solve.txt'"
@@ -36,6 +37,14 @@ check "affine result -> OpenCV P_affine" "grep -q '^P_affine: !!opencv-matrix' '
 code=$?
 check "affine result -> Kalibr refused with one line (exit $code)" \
   "[[ $code -eq 2 && \$(wc -l < '$d/err.txt') -eq 1 ]] && grep -q 'no affine camera model' '$d/err.txt'"
+
+# The default --model auto on the renderer's output (every camera has K): a perspective result, which Kalibr takes.
+"$bin/rigrecon-solve" planar --in "$d/rig/observations.json" --out "$d/persp.json" > "$d/psolve.txt" 2>&1
+code=$?
+check "solve planar (auto) on the renderer's output is perspective ($(head -c 100 "$d/psolve.txt" | tail -1))" \
+  "[[ $code -eq 0 ]] && grep -q '\"model\": \"perspective\"' '$d/persp.json' && grep -q '\"T_camera_rig\"' '$d/persp.json'"
+"$bin/rigrecon-export" --result "$d/persp.json" --format kalibr --out "$d/pk.yaml" > /dev/null 2>&1
+check "perspective result -> Kalibr camchain" "grep -q '^cam1:' '$d/pk.yaml' && grep -q 'T_cn_cnm1' '$d/pk.yaml'"
 
 "$bin/rigrecon-solve" refplane --in "$d/rig/observations.json" --reference "$ref" --metric --out "$d/ref.json" \
   > "$d/ref.txt" 2>&1

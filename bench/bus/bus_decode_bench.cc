@@ -29,6 +29,8 @@ planar_motion_t BigPlanar() {
     c.points.assign(20, {0.1, 0.2, 0.3});
   }
   m.num_cameras = 4;
+  const std::vector<double> T = m.T_camera_rig.front();
+  m.T_camera_rig.assign(4, T);
   return m;
 }
 

@@ -113,8 +113,8 @@ struct PerspectivePlanarSummary {
 bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const PerspectivePlanarOptions& options,
                                   PerspectivePlanarSolution* solution, PerspectivePlanarSummary* summary);
 
-// Bundle adjustment of `solution` (its layout must match the problem) with the gauge held explicitly, then the
-// output gauge. Used by the solver and, from the true parameters, by the tests (the ML reference). Returns
+// Bundle adjustment of `solution` (its layout must match the problem) with the gauge held explicitly; the output
+// gauge is not applied (ApplyPerspectiveGauge does that). Used by the solver and, from the true parameters, by the tests (the ML reference). Returns
 // false when Ceres fails or a point leaves the front of its camera. `rms_px` (optional): final RMS.
 struct PerspectiveRefineReport {
   bool success = false;

@@ -210,6 +210,7 @@ PlanarResult SolvePerspectiveWindow(const PlanarMotionProblem& problem, const Pl
       PerspectiveRefineReport rep;
       const bool refined =
           RefinePerspectivePlanarMotion(pp, options.perspective, options.refinement.max_iterations, &warm, &rep);
+      if (refined) ApplyPerspectiveGauge(pp.tag_size, &warm);  // units: metres from the tags
       warm_ms = rep.time_ms;
       warm_report = rep;
       PlanarMotionStatus status = PlanarMotionStatus::kOk;

@@ -200,7 +200,7 @@ void RegisterSolveCommand(CLI::App& app) {
       ->check(CLI::IsMember({"perspective", "affine", "auto"}));
   cmd->add_option("--tag-size", args->model.tag_size,
                   "object tags' border square side (m): metric scale from tag corners (perspective); default: the "
-                  "--config rig YAML's tags.size")
+                  "--config rig YAML's tags.object_tag_size")
       ->check(CLI::NonNegativeNumber);
   cmd->callback([args]() {
     std::string note;

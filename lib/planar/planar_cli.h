@@ -25,7 +25,7 @@ struct PlanarSolveTimeOffsets {
 
 // --model (docs/formats.md): "auto" (perspective when every camera has K), "perspective" (throws InputError naming a
 // camera without K: exit 2), "affine". --tag-size: side of the object tags' border square in metres (perspective:
-// metric scale from tag corners; 0 = the --config rig YAML's tags.size, else arbitrary units).
+// metric scale from tag corners; 0 = the --config rig YAML's tags.object_tag_size, else arbitrary units).
 struct PlanarSolveModel {
   std::string model = "auto";
   double tag_size = 0.0;

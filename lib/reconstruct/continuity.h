@@ -11,6 +11,11 @@
 // projection x = C (R s + (t, 0)) + b is linear in (cos, sin, t1, t2) (2 equations per observed point), solved
 // by LS, then refined by Gauss-Newton on (angle, t1, t2). So the published trajectory is continuous in one
 // fixed rig frame, covers every synchronised frame (not only the keyframes) and needs no solver per frame.
+//
+// Perspective cameras (planar::PlanarCameraSolution::perspective, docs/math.md §D.3): their P is the affine
+// approximation, so the above is only the start; the pose is then refined by Gauss-Newton with the perspective
+// projection. MergeIntoRig averages their poses too (rotation: nearest rotation to the weighted mean; centre:
+// weighted mean).
 #pragma once
 
 #include <cstdint>

@@ -5,8 +5,12 @@
 #include <cmath>
 #include <deque>
 
+#include <Eigen/Geometry>
+
 #include <gtest/gtest.h>
 
+#include "planar/perspective_scene.h"
+#include "planar/perspective_window.h"
 #include "reconstruct/keyframes.h"
 #include "reconstruct/testing/synthetic_rig.h"
 
@@ -164,6 +168,57 @@ TEST(Keyframes, SpreadWiderInAngleThanTheLastFrames) {
   const double spread = range(sel.indices), consecutive = range(last);
   EXPECT_GT(spread, 3 * consecutive) << spread << " vs " << consecutive;
   EXPECT_GT(sel.min_spacing_px, 0);
+}
+
+// Perspective cameras (docs/math.md §D.3): the pose of every frame is exact from noise-free images of near,
+// distorted cameras (the affine approximation alone is pixels off), and merging averages the camera poses.
+TEST(Continuity, PerspectivePosesAndMerge) {
+  planar::PerspectiveSceneOptions o;
+  o.num_cameras = 3;
+  o.num_points_per_camera = 6;
+  o.num_frames = 20;
+  o.camera_distance = 4.0;
+  o.fov_deg = 100;
+  o.lens = planar::SceneLens::kMixed;
+  const planar::PerspectiveScene scene = planar::MakePerspectiveScene(o);
+  const planar::PlanarMotionSolution truth = planar::FromPerspectiveSolution(scene.truth, scene.problem.intrinsics);
+  RigModel rig;
+  MergeIntoRig(truth, &rig);
+  std::vector<std::string> ids;
+  for (const auto& c : truth.cameras) ids.push_back(c.id);
+  double affine_rms = 0;
+  for (int f = 0; f < o.num_frames; ++f) {
+    std::vector<sync::PointMap> obs;
+    for (const auto& c : scene.problem.observations.cameras) {
+      sync::PointMap m;
+      for (std::size_t n = 0; n < c.point_ids.size(); ++n)
+        m[c.point_ids[n]] = Eigen::Vector2d(c.W(f, static_cast<Eigen::Index>(2 * n)), c.W(f, static_cast<Eigen::Index>(2 * n + 1)));
+      obs.push_back(m);
+    }
+    const std::optional<FramePose> p = PoseFromCameras(rig, ids, obs, scene.truth.utimes[static_cast<std::size_t>(f)]);
+    ASSERT_TRUE(p.has_value());
+    EXPECT_NEAR(std::remainder(p->angle - scene.truth.angle[f], 2 * M_PI), 0.0, 1e-9);
+    EXPECT_LT((p->t - scene.truth.t.col(f)).norm(), 1e-9);
+    EXPECT_LT(p->rms_px, 1e-6);
+    RigModel affine = rig;  // the same cameras without their perspective part: the affine approximation
+    for (auto& [id, c] : affine.cameras) c.perspective.reset();
+    affine_rms = std::max(affine_rms, PoseFromCameras(affine, ids, obs, 0)->rms_px);
+  }
+  EXPECT_GT(affine_rms, 1.0);  // the test can fail: the affine approximation alone is pixels off
+  // Merge: a second window with camera 0 yawed by 0.02 rad about its own centre -> the mean (0.01 rad).
+  planar::PlanarMotionSolution second = truth;
+  Eigen::Matrix4d& T = second.cameras[0].perspective->T_camera_rig;
+  const Eigen::Matrix3d R0 = T.topLeftCorner<3, 3>();
+  const Eigen::Vector3d C0 = -R0.transpose() * T.topRightCorner<3, 1>();
+  const Eigen::Matrix3d dR = Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  T.topLeftCorner<3, 3>() = dR * R0;
+  T.topRightCorner<3, 1>() = -dR * R0 * C0;
+  MergeIntoRig(second, &rig);
+  const Eigen::Matrix4d& M = rig.cameras.at(truth.cameras[0].id).perspective->T_camera_rig;
+  const Eigen::Matrix3d Rm = M.topLeftCorner<3, 3>();
+  EXPECT_NEAR(Eigen::AngleAxisd(Rm * R0.transpose()).angle(), 0.01, 1e-6);
+  EXPECT_LT((-Rm.transpose() * M.topRightCorner<3, 1>() - C0).norm(), 1e-12);
+  EXPECT_LT((Rm.transpose() * Rm - Eigen::Matrix3d::Identity()).norm(), 1e-12);
 }
 
 }  // namespace

@@ -56,7 +56,13 @@ planar_motion_t PlanarMotionMessage(const planar::PlanarResult& e,
     }
     a.num_points = static_cast<int32_t>(a.point_ids.size());
     m.cameras.push_back(std::move(a));
+    std::vector<double> T(16, 0.0);  // zeros: affine camera
+    if (c.perspective)
+      for (int i = 0; i < 16; ++i) T[static_cast<std::size_t>(i)] = c.perspective->T_camera_rig(i / 4, i % 4);
+    m.T_camera_rig.push_back(T);
   }
+  m.model = planar::CameraModelName(e.model);
+  m.units = e.units;
   m.num_cameras = static_cast<int32_t>(m.cameras.size());
   m.rms_px = e.rms_px;
   m.rms_closed_form_px = e.rms_closed_form_px;

@@ -39,6 +39,35 @@ planar::PlanarResult Estimate() {
   return e;
 }
 
+// The appended fields: model, units, and per camera T_camera_rig (row-major; zeros for an affine camera), all
+// through an encode/decode round trip.
+TEST(Messages, PlanarMotionPerspectiveFields) {
+  planar::PlanarResult e = Estimate();
+  e.model = planar::PlanarCameraModel::kPerspective;
+  e.units = "m";
+  planar::PlanarCameraSolution persp, affine;
+  persp.id = "cam0";
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topRightCorner<3, 1>() = Eigen::Vector3d(0.1, -0.2, 1.5);
+  T(0, 1) = 0.25;  // any layout check: row-major
+  persp.perspective = planar::PlanarPerspectiveCamera{camera::CameraModel{}, T};
+  affine.id = "cam1";
+  const planar_motion_t m = PlanarMotionMessage(e, {persp, affine}, {99, 5, 12.5, 3.5});
+  std::vector<uint8_t> bytes(static_cast<std::size_t>(m.getEncodedSize()));
+  ASSERT_EQ(m.encode(bytes.data(), 0, static_cast<int>(bytes.size())), static_cast<int>(bytes.size()));
+  planar_motion_t d;
+  ASSERT_EQ(d.decode(bytes.data(), 0, static_cast<int>(bytes.size())), static_cast<int>(bytes.size()));
+  EXPECT_EQ(d.model, "perspective");
+  EXPECT_EQ(d.units, "m");
+  ASSERT_EQ(d.T_camera_rig.size(), 2u);
+  EXPECT_EQ(d.T_camera_rig[0][1], 0.25);
+  EXPECT_EQ(d.T_camera_rig[0][3], 0.1);
+  EXPECT_EQ(d.T_camera_rig[0][11], 1.5);
+  EXPECT_EQ(d.T_camera_rig[0][15], 1.0);
+  for (double v : d.T_camera_rig[1]) EXPECT_EQ(v, 0.0);
+  EXPECT_EQ(PlanarMotionMessage(Estimate(), {affine}, {99, 5, 12.5, 3.5}).model, "affine");
+}
+
 TEST(Messages, PlanarMotion) {
   planar::PlanarCameraSolution rig_cam;
   rig_cam.id = "cam0";

@@ -218,6 +218,7 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
   auto job = std::make_shared<PlanarJob>();
   job->input = PlanarObservations(window_.history(), sel.indices, context_);
   job->options = PlanarOptions(rig_cfg_.reconstruct);
+  UsePerspectiveWhereCalibrated(rig_cfg_, &job->options);  // intrinsics of every camera: docs/math.md §D.3
   if (queue_.async()) job->options.time_budget_ms = rig_cfg_.reconstruct.live_refine_budget_ms;
   // Warm start (planar::PlanarPipelineOptions::initial); used only where the closed form is not degenerate.
   if (rig_cfg_.reconstruct.warm_start && job->options.refine) {

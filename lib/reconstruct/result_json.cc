@@ -18,6 +18,8 @@ planar::PlanarResult RigEstimateResult(const RigEstimateInputs& in) {
   e.message = std::to_string(in.rig->windows_merged) + " windows merged of " + std::to_string(in.windows) +
               " solved; trajectory from the accumulated cameras";
   if (in.last_ok_window) {
+    e.model = in.last_ok_window->model;
+    e.units = in.last_ok_window->units;
     e.ambiguities = in.last_ok_window->ambiguities;
     e.rms_closed_form_px = in.last_ok_window->rms_closed_form_px;
     e.singular_values = in.last_ok_window->singular_values;
@@ -34,7 +36,10 @@ planar::PlanarResult RigEstimateResult(const RigEstimateInputs& in) {
     s.angle[f] = p.angle;
     s.t.col(f) = p.t;
   }
-  for (const auto& [id, c] : in.rig->cameras) s.cameras.push_back(c);
+  for (const auto& [id, c] : in.rig->cameras) {
+    s.cameras.push_back(c);
+    if (!c.perspective) e.model = planar::PlanarCameraModel::kAffine;  // a camera without a pose: affine file
+  }
   e.rms_px = in.trajectory_rms_px;
   e.solve_time_ms = in.total_solve_ms;
   return e;

@@ -131,4 +131,14 @@ RefplaneInput RefplaneObservations(const std::deque<sync::SyncedFrame>& history,
   return in;
 }
 
+bool UsePerspectiveWhereCalibrated(const config::RigConfig& rig, planar::PlanarPipelineOptions* options) {
+  if (rig.cameras.empty()) return false;
+  for (const auto& c : rig.cameras)
+    if (!c.model) return false;
+  options->camera_model = planar::PlanarCameraModel::kPerspective;
+  for (const auto& c : rig.cameras) options->intrinsics[c.id] = *c.model;
+  options->tag_size = rig.tags.object_tag_size;
+  return true;
+}
+
 }  // namespace rigrecon::reconstruct

@@ -14,7 +14,9 @@
 #include <utility>
 #include <vector>
 
+#include "config/rig_config.h"
 #include "io/observations.h"
+#include "planar/planar_pipeline.h"
 #include "planar/planar_solver.h"
 #include "reconstruct/continuity.h"
 #include "sync/frame_synchronizer.h"
@@ -45,6 +47,12 @@ PlanarInput PlanarObservations(const std::deque<sync::SyncedFrame>& history, con
 // (PoseFromCameras). nullopt when the rig is empty or some keyframe has no pose.
 std::optional<planar::PlanarMotionSolution> WarmStartFromRig(const RigModel& rig, const std::deque<sync::SyncedFrame>& history,
                                                const std::vector<int>& keyframes, const WindowContext& context);
+
+// The perspective model for the windows (docs/math.md §D.3) when the rig YAML gives intrinsics for every camera
+// (config::CameraConfig::model): camera_model, every camera's intrinsics and the object tags' size
+// (tags.object_tag_size, metric units) into `options`; the warm start then refines the rig's perspective cameras. Leaves
+// `options` affine otherwise. Returns whether it switched.
+bool UsePerspectiveWhereCalibrated(const config::RigConfig& rig, planar::PlanarPipelineOptions* options);
 
 struct RefplaneInput {
   io::Observations obs;                // one view per camera that sees the whole reference tag

@@ -167,6 +167,8 @@ std::string MakeRigYaml(const Scene& scene, const std::string& name) {
     << "  object_ids: " << IdList(object_ids) << "\n"
     << "  world_ids: " << IdList(world_ids) << "\n";
   if (o.reference_tag) y << "  reference_id: " << o.reference_tag_id << "\n";
+  y << "  object_tag_size: " << o.object_tag_size << "   # m, border square: metric scale (docs/math.md §D.3)\n"
+    << "  world_tag_size: " << o.world_tag_size << "\n";
   y << "detector:\n"
     << "  quad_decimate: 2.0\n"
     << "  quad_sigma: 0.0\n"

@@ -10,3 +10,8 @@ if(RIGRECON_BUILD_TESTS AND RIGRECON_BUILD_TOOLS)
 endif()
 rigrecon_add_test(reconstruct_real_solver_test SOURCES real_solver_test.cc
   DEPS rigrecon::reconstruct_testing rigrecon::reconstruct_solvers rigrecon::planar LABELS slow)
+if(RIGRECON_BUILD_TESTS)
+  # The table rig (perspective cameras from the rig YAML's intrinsics) through the service with the real solvers.
+  rigrecon_add_test(reconstruct_perspective_service_test SOURCES perspective_service_test.cc
+    DEPS rigrecon::reconstruct_testing rigrecon::reconstruct_solvers rigrecon::planar rigrecon::synth LABELS slow)
+endif()

@@ -110,6 +110,9 @@ inline planar_motion_t MakePlanarMotion() {
   m.angle_spread = 2.0;
   m.solve_time_ms = 1.2;
   m.latency_ms = 20;
+  m.model = "perspective";
+  m.units = "m";
+  m.T_camera_rig.assign(2, std::vector<double>{1, 0, 0, 0.5, 0, 1, 0, -0.25, 0, 0, 1, 2, 0, 0, 0, 1});
   return m;
 }
 

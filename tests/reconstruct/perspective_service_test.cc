@@ -1,0 +1,159 @@
+// The service on a table rig (rigrecon-synth's `table` preset: 4 cameras 1.2-2.5 m from a tagged box, 70-100 deg
+// lenses with barrel distortion and one fisheye; the rig YAML gives every camera's OpenCV calibration): the
+// windows use the perspective model (docs/math.md §D.3) with the warm start from the rig estimate, the final
+// estimate has every camera with its pose in metres, planar_motion_t carries model, units and T_camera_rig, and
+// the cameras and trajectory agree with the renderer's truth.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "config/rig_config.h"
+#include "io/groundtruth.h"
+#include "io/observations.h"
+#include "planar/perspective_eval.h"
+#include "planar/perspective_window.h"
+#include "planar/planar_result_io.h"
+#include "reconstruct/reconstructor.h"
+#include "reconstruct/service.h"
+#include "rigrecon/tag_frame_t.hpp"
+#include "synth/rig_writer.h"
+#include "synth/scene.h"
+
+namespace rigrecon::reconstruct {
+namespace {
+
+namespace fs = std::filesystem;
+
+// observations.json -> the tag frames the capture daemons would publish (a tag with all 4 corners; its centre
+// when present), arriving 5 ms after exposure.
+std::vector<Event> TagFrameEvents(const io::Observations& obs, const config::RigConfig& rig) {
+  std::vector<Event> events;
+  std::map<std::string, int64_t> seq;
+  for (const io::ObservationFrame& f : obs.frames) {
+    tag_frame_t m{};
+    m.utime = f.utime;
+    m.seq = seq[f.camera]++;
+    m.camera_id = f.camera;
+    const io::CameraInfo* c = obs.FindCamera(f.camera);
+    m.width = c ? c->width : 640;
+    m.height = c ? c->height : 480;
+    m.capture_utime = f.utime + 1000;
+    m.source = "test";
+    std::map<int, std::map<std::string, Eigen::Vector2d>> tags;
+    for (const auto& [id, uv] : f.points) {
+      const auto colon = id.find(':');
+      tags[std::stoi(id.substr(0, colon))][id.substr(colon + 1)] = uv;
+    }
+    for (const auto& [tag, pts] : tags) {
+      if (!pts.count("0") || !pts.count("1") || !pts.count("2") || !pts.count("3")) continue;
+      tag_detection_t d{};
+      d.utime = m.utime;
+      d.seq = m.seq;
+      d.id = tag;
+      d.decision_margin = 100;
+      Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector2d& uv = pts.at(std::to_string(k));
+        d.corners[k][0] = uv.x();
+        d.corners[k][1] = uv.y();
+        centre += uv / 4;
+      }
+      if (pts.count("c")) centre = pts.at("c");
+      d.center[0] = centre.x();
+      d.center[1] = centre.y();
+      m.detections.push_back(d);
+    }
+    m.num_detections = static_cast<int32_t>(m.detections.size());
+    Event e;
+    e.timestamp = f.utime + 5000;
+    e.channel = rig.lcm.channel_prefix + "TAGS_" + f.camera + rig.lcm.channel_suffix;
+    e.data.resize(static_cast<std::size_t>(m.getEncodedSize()));
+    m.encode(e.data.data(), 0, static_cast<int>(e.data.size()));
+    events.push_back(std::move(e));
+  }
+  std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) { return a.timestamp < b.timestamp; });
+  return events;
+}
+
+TEST(PerspectiveService, TableRigReplayGivesAPerspectiveEstimateOfEveryCamera) {
+  synth::SynthOptions so = synth::PresetOptions("table");
+  so.duration_s = 6;
+  so.observation_noise_px = 0.2;
+  const fs::path dir = fs::temp_directory_path() / ("perspective_service_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  synth::WriteRig(so, dir.string(), /*images=*/false);
+  const config::RigConfig cfg = config::LoadRigConfig((dir / "rig.yaml").string());
+  for (const auto& c : cfg.cameras) ASSERT_TRUE(c.model.has_value()) << c.id << ": the rig YAML gives intrinsics";
+  const io::Observations obs = io::ReadObservations((dir / "observations.json").string());
+
+  SolverSet solvers = MakeSolvers(cfg);
+  MemorySink sink;
+  int64_t now = 0;
+  bus::MessageRouter router;
+  ReconstructorOptions opt;
+  opt.deterministic = true;
+  Reconstructor rec(cfg, opt, solvers.planar.get(), solvers.refplane.get(), &sink, [&now] { return now; });
+  rec.Attach(&router);
+  ReplayEvents(TagFrameEvents(obs, cfg), &router, &rec, &now);
+  const planar::PlanarResult estimate = rec.RigEstimate();
+  const ReconstructorStats stats = rec.stats();
+  std::printf("%ld windows, %ld OK, %ld merged; %s\n", static_cast<long>(stats.windows),
+              static_cast<long>(stats.windows_ok), static_cast<long>(stats.windows_merged),
+              estimate.BriefReport().c_str());
+  ASSERT_TRUE(estimate.ok()) << estimate.message;
+  EXPECT_EQ(estimate.model, planar::PlanarCameraModel::kPerspective);
+  EXPECT_EQ(estimate.units, "m");
+  ASSERT_EQ(estimate.solution.cameras.size(), 4u);
+  for (const auto& c : estimate.solution.cameras) EXPECT_TRUE(c.perspective.has_value()) << c.id;
+  EXPECT_GE(stats.windows_merged, stats.windows - 2);
+
+  // The messages: every OK window is perspective with a pose for every camera.
+  int ok_messages = 0, warm = 0;
+  for (const planar_motion_t& m : sink.planar) {
+    if (m.status != 0) continue;
+    ++ok_messages;
+    warm += m.message.find("refined from the rig estimate") != std::string::npos;
+    EXPECT_EQ(m.model, "perspective");
+    EXPECT_EQ(m.units, "m");
+    ASSERT_EQ(m.T_camera_rig.size(), static_cast<std::size_t>(m.num_cameras));
+    for (const auto& T : m.T_camera_rig) EXPECT_EQ(T[15], 1.0);
+  }
+  std::printf("%d OK windows, %d refined from the rig estimate alone\n", ok_messages, warm);
+  EXPECT_GT(ok_messages, 0);
+  EXPECT_GE(warm, ok_messages - 2);  // after the first window (and possibly a re-anchor) the warm start is enough
+
+  // Against the truth, resampled at the published frames (as tools/demo_truth.py does), in metres.
+  const synth::Scene scene = synth::BuildScene(so);
+  io::GroundTruth gt = io::ReadGroundTruth((dir / "groundtruth.json").string());
+  gt.object_frames.clear();
+  for (int64_t u : estimate.solution.utimes) {
+    const synth::ObjectPose p = scene.PoseAt(u);
+    gt.object_frames.push_back({u, p.angle, p.t, p.T_world_object().matrix()});
+  }
+  planar::PerspectivePlanarSolution est;
+  std::vector<camera::CameraModel> intrinsics;
+  ASSERT_TRUE(planar::ToPerspectiveSolution(estimate.solution, &est, &intrinsics));
+  const planar::PerspectiveErrors e =
+      planar::EvaluatePerspectiveSolution(est, planar::TruthToPerspectiveSolution(gt), /*fixed_scale=*/true);
+  ASSERT_TRUE(e.valid) << e.message;
+  const planar::PerspectiveErrors fitted =
+      planar::EvaluatePerspectiveSolution(est, planar::TruthToPerspectiveSolution(gt), /*fixed_scale=*/false);
+  std::printf("fitted scale %.6f (tag size %.3f m); fitted: position max %.1f mm\n", fitted.scale, cfg.tags.object_tag_size,
+              1000 * fitted.camera_position_max);
+  std::printf("table rig, sigma 0.2 px: %d frames; cameras: orientation max %.3f deg, position max %.1f mm; "
+              "trajectory RMS %.1f mm, angle max %.3f deg; points RMS %.1f mm; trajectory reprojection RMS %.3f px\n",
+              e.num_frames, e.camera_orientation_max_deg, 1000 * e.camera_position_max, 1000 * e.t_rms,
+              e.angle_max_rad * 180 / M_PI, 1000 * e.points_rms, estimate.rms_px);
+  EXPECT_GE(e.num_frames, 150);
+  EXPECT_LT(e.camera_orientation_max_deg, 0.5);
+  EXPECT_LT(e.camera_position_max, 0.03);  // measured 18 mm: the rig's metric scale is its first window's (0.45 % off)
+  EXPECT_LT(e.t_rms, 0.01);
+  EXPECT_LT(estimate.rms_px, 1.0);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rigrecon::reconstruct

@@ -122,6 +122,40 @@ TEST(PerspectivePipeline, GaugeKeepsPerspectiveImages) {
   for (const auto& c : s.cameras) EXPECT_FALSE(c.perspective.has_value());
 }
 
+// The service's alignment of a window onto the rig estimate (planar_alignment.h) uses the perspective poses: a
+// window in a random proper gauge is mapped back exactly, also with only one camera in common.
+TEST(PerspectivePipeline, AlignmentToTheRigIsExact) {
+  const PerspectiveScene scene = Scene(0.0, 8);
+  const PlanarMotionSolution truth = FromPerspectiveSolution(scene.truth, scene.problem.intrinsics);
+  std::map<std::string, PlanarCameraSolution> rig;
+  for (const auto& c : truth.cameras) rig[c.id] = c;
+  PlanarMotionSolution w = truth;
+  PlanarGauge g;
+  g.phi = -0.7;
+  g.A_S = 2.3 * PlanarRotation(1.2);
+  g.d_S = Eigen::Vector2d(-0.4, 0.3);
+  g.d_P = Eigen::Vector2d(0.6, -0.8);
+  g.eps_k = {1, 1, 1};
+  g.beta_k = {0.2, -0.5, 0.1};
+  ApplyGauge(g, &w);
+  for (bool one_camera : {false, true}) {
+    std::map<std::string, PlanarCameraSolution> ref = rig;
+    if (one_camera) ref.erase(truth.cameras[1].id), ref.erase(truth.cameras[2].id);
+    const PlanarAlignment al = AlignToReference(w, ref);
+    ASSERT_TRUE(al.ok) << al.message;
+    EXPECT_LT(al.camera_rel_error, 1e-9);
+    PlanarMotionSolution back = w;
+    ApplyGauge(al.gauge, &back);
+    for (std::size_t k = 0; k < back.cameras.size(); ++k) {
+      if (!ref.count(back.cameras[k].id)) continue;
+      EXPECT_LT((back.cameras[k].perspective->T_camera_rig - truth.cameras[k].perspective->T_camera_rig).norm(), 1e-9);
+      EXPECT_LT((back.cameras[k].points - truth.cameras[k].points).norm(), 1e-9);
+    }
+    EXPECT_LT((back.t - truth.t).norm(), 1e-9);
+    EXPECT_LT((back.angle - truth.angle).cwiseAbs().maxCoeff(), 1e-9);
+  }
+}
+
 // Live: a warm start in another gauge (as the rig estimate is), with a point it does not know yet, is refined
 // alone and accepted; a warm start far off falls back to the cold solve.
 TEST(PerspectivePipeline, WarmStart) {

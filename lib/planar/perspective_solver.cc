@@ -137,6 +137,7 @@ void PerspectivePlanarOptions::Check() const {
   if (start_iterations < 1) bad("start_iterations must be >= 1");
   if (!(function_tolerance > 0) || !(parameter_tolerance > 0)) bad("tolerances must be > 0");
   if (num_threads < 1) bad("num_threads must be >= 1");
+  if (!(max_time_ms >= 0.0) || !std::isfinite(max_time_ms)) bad("max_time_ms must be >= 0");
   if (!(min_rotation_rad >= 0.0) || !std::isfinite(min_rotation_rad)) bad("min_rotation_rad must be >= 0");
   if (!(min_free_translation >= 0.0 && min_free_translation < 1.0)) bad("min_free_translation must be in [0, 1)");
 }
@@ -414,6 +415,7 @@ bool Adjust(const PerspectivePlanarProblem& problem, const PerspectivePlanarOpti
   so.parameter_tolerance = options.parameter_tolerance;
   so.gradient_tolerance = 1e-16;
   so.num_threads = options.num_threads;
+  if (options.max_time_ms > 0.0) so.max_solver_time_in_seconds = 1e-3 * options.max_time_ms;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary cs;

@@ -59,6 +59,7 @@ struct PerspectivePlanarOptions {
   double function_tolerance = 1e-12;   // > 0
   double parameter_tolerance = 1e-12;  // > 0
   int num_threads = 1;                 // >= 1
+  double max_time_ms = 0.0;            // wall-clock limit of each Ceres solve, ms; 0 = none (live budget only)
   bool try_reflections = true;         // both global reflections of the affine start (docs/math.md §D.1)
 
   // Degeneracy on the perspective estimate (docs/math.md §D.1): the object does not rotate when every frame's

@@ -207,9 +207,14 @@ PlanarResult SolvePerspectiveWindow(const PlanarMotionProblem& problem, const Pl
   if (options.refine && options.initial) {
     PerspectivePlanarSolution warm;
     if (PerspectiveWarmStart(pp, *options.initial, &warm) && MinimumDepth(warm) > 0.0) {
+      // From a close start: the refinement's settings (the service's real-time ones: a few iterations, stopped at
+      // a relative cost change below what the pixel noise resolves) and the window's wall-clock budget.
+      PerspectivePlanarOptions wo = options.perspective;
+      wo.function_tolerance = options.refinement.function_tolerance;
+      wo.parameter_tolerance = options.refinement.parameter_tolerance;
+      if (options.time_budget_ms > 0) wo.max_time_ms = options.time_budget_ms;
       PerspectiveRefineReport rep;
-      const bool refined =
-          RefinePerspectivePlanarMotion(pp, options.perspective, options.refinement.max_iterations, &warm, &rep);
+      const bool refined = RefinePerspectivePlanarMotion(pp, wo, options.refinement.max_iterations, &warm, &rep);
       if (refined) ApplyPerspectiveGauge(pp.tag_size, &warm);  // units: metres from the tags
       warm_ms = rep.time_ms;
       warm_report = rep;

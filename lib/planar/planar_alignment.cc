@@ -1,5 +1,6 @@
 #include "planar/planar_alignment.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -269,6 +270,141 @@ PlanarErrors EvaluatePlanarSolution(const PlanarMotionSolution& estimate_in, con
   return best;
 }
 
+namespace {
+
+// Step (3) of AlignToReference, and the gauge: psi, d_S from s_ref ~ R(psi) M s_win + d_S over the common
+// points (2-D Procrustes, scale known); then A_S = R(psi) M, phi_gauge = -psi (so A_P = M), d_P, beta_k, eps_k = +1.
+bool ObjectGauge(const PlanarMotionSolution& w,
+                 const std::vector<std::pair<std::size_t, const PlanarCameraSolution*>>& common,
+                 const Eigen::Matrix2d& M, int eps, const Eigen::Vector2d& d_P, const Eigen::VectorXd& beta,
+                 PlanarAlignment* al) {
+  std::vector<Eigen::Vector2d> ys, xs;
+  for (const auto& [k, cr] : common) {
+    const PlanarCameraSolution& cw = w.cameras[k];
+    for (std::size_t n = 0; n < cw.point_ids.size(); ++n) {
+      const std::optional<Eigen::Vector3d> sr = cr->FindPoint(cw.point_ids[n]);
+      if (!sr) continue;
+      ys.push_back(M * cw.points.col(static_cast<Eigen::Index>(n)).head<2>());
+      xs.push_back(sr->head<2>());
+    }
+  }
+  al->common_points = static_cast<int>(xs.size());
+  if (xs.empty()) {
+    al->message = "no object point in common with the rig estimate";
+    return false;
+  }
+  Eigen::Vector2d my = Eigen::Vector2d::Zero(), mx = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    my += ys[i];
+    mx += xs[i];
+  }
+  my /= static_cast<double>(xs.size());
+  mx /= static_cast<double>(xs.size());
+  double sc = 0, ss = 0;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    const Eigen::Vector2d a = ys[i] - my, b = xs[i] - mx;
+    sc += a.dot(b);
+    ss += a.x() * b.y() - a.y() * b.x();
+  }
+  const double psi = (xs.size() >= 2 && std::hypot(sc, ss) > 0) ? std::atan2(ss, sc) : 0.0;
+  PlanarGauge& g = al->gauge;
+  g.eps = eps;
+  g.phi = -psi;
+  g.A_S = PlanarRotation(psi) * M;
+  g.d_S = mx - PlanarRotation(psi) * my;
+  g.d_P = d_P;
+  g.eps_k.assign(w.cameras.size(), 1);
+  g.beta_k.assign(beta.data(), beta.data() + beta.size());
+  if (!std::isfinite(psi) || !d_P.allFinite() || !beta.allFinite()) {
+    al->message = "alignment is not finite";
+    return false;
+  }
+  return true;
+}
+
+// AlignToReference for perspective cameras (docs/math.md §D.3): the gauge is a proper similarity, so camera k's
+// pose maps as R' = R Rz(phi)^T, C' = (sig Rz(phi) C_xy + d_P, sig C_z + beta_k). (1) phi: the rotation about e3
+// closest to sum_k R_ref,k^T R_win,k; (2) sig, d_P from the planar camera centres (linear LS, 2 equations per
+// common camera; with one common camera sig from its object points' planar spread), beta_k = z_ref - sig z_win of
+// each centre; (3) as AlignToReference.
+PlanarAlignment AlignPerspectiveToReference(
+    const PlanarMotionSolution& w, const std::vector<std::pair<std::size_t, const PlanarCameraSolution*>>& common) {
+  PlanarAlignment al;
+  al.common_cameras = static_cast<int>(common.size());
+  auto rotation = [](const PlanarCameraSolution& c) -> Eigen::Matrix3d {
+    return c.perspective->T_camera_rig.topLeftCorner<3, 3>();
+  };
+  auto centre = [&](const PlanarCameraSolution& c) -> Eigen::Vector3d {
+    return -rotation(c).transpose() * c.perspective->T_camera_rig.topRightCorner<3, 1>();
+  };
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  for (const auto& [k, cr] : common) S += rotation(*cr).transpose() * rotation(w.cameras[k]);
+  const double phi = std::atan2(S(1, 0) - S(0, 1), S(0, 0) + S(1, 1));
+  const Eigen::Matrix2d R = PlanarRotation(phi);
+  double sigma = 0.0;
+  Eigen::Vector2d d_P = Eigen::Vector2d::Zero();
+  if (common.size() >= 2) {
+    Eigen::MatrixXd A(2 * common.size(), 3);
+    Eigen::VectorXd y(2 * common.size());
+    for (std::size_t i = 0; i < common.size(); ++i) {
+      const auto r = static_cast<Eigen::Index>(2 * i);
+      A.block<2, 1>(r, 0) = R * centre(w.cameras[common[i].first]).head<2>();
+      A.block<2, 2>(r, 1).setIdentity();
+      y.segment<2>(r) = centre(*common[i].second).head<2>();
+    }
+    const Eigen::Vector3d x = linalg::SolveLeastSquares(A, y);
+    sigma = x(0);
+    d_P = x.tail<2>();
+  } else {
+    const PlanarCameraSolution& cw = w.cameras[common[0].first];
+    std::vector<Eigen::Vector2d> a, b;
+    for (std::size_t n = 0; n < cw.point_ids.size(); ++n)
+      if (const std::optional<Eigen::Vector3d> sr = common[0].second->FindPoint(cw.point_ids[n])) {
+        a.push_back(cw.points.col(static_cast<Eigen::Index>(n)).head<2>());
+        b.push_back(sr->head<2>());
+      }
+    Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ma += a[i] / static_cast<double>(a.size());
+      mb += b[i] / static_cast<double>(a.size());
+    }
+    double sa = 0, sb = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      sa += (a[i] - ma).squaredNorm();
+      sb += (b[i] - mb).squaredNorm();
+    }
+    sigma = sa > 0 ? std::sqrt(sb / sa) : 0.0;
+    d_P = centre(*common[0].second).head<2>() - sigma * R * centre(cw).head<2>();
+  }
+  if (!(sigma > 1e-12) || !std::isfinite(sigma)) {
+    al.message = "degenerate camera placement (scale " + std::to_string(sigma) + ")";
+    return al;
+  }
+  Eigen::VectorXd beta = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(w.cameras.size()));
+  for (const auto& [k, cr] : common)
+    beta(static_cast<Eigen::Index>(k)) = centre(*cr).z() - sigma * centre(w.cameras[k]).z();
+  if (!ObjectGauge(w, common, sigma * R, 1, d_P, beta, &al)) return al;
+  // Quality: per common camera the larger of its rotation difference (rad) and its centre's distance relative to
+  // the reference centre's distance from the rig origin, after alignment.
+  Eigen::Matrix3d Rz = Eigen::Matrix3d::Identity();
+  Rz.topLeftCorner<2, 2>() = R;
+  for (const auto& [k, cr] : common) {
+    const Eigen::Matrix3d dR = rotation(*cr).transpose() * rotation(w.cameras[k]) * Rz.transpose();
+    const Eigen::Vector3d v(dR(2, 1) - dR(1, 2), dR(0, 2) - dR(2, 0), dR(1, 0) - dR(0, 1));  // 2 sin(angle) axis
+    const double angle = std::atan2(0.5 * v.norm(), 0.5 * (dR.trace() - 1.0));  // accurate near 0 (acos is not)
+    Eigen::Vector3d c = centre(w.cameras[k]);
+    c.head<2>() = sigma * R * c.head<2>() + d_P;
+    c.z() = sigma * c.z() + beta(static_cast<Eigen::Index>(k));
+    const double den = centre(*cr).norm();
+    al.camera_rel_error = std::max({al.camera_rel_error, angle, den > 0 ? (c - centre(*cr)).norm() / den : 0.0});
+  }
+  al.ok = std::isfinite(al.camera_rel_error);
+  if (!al.ok) al.message = "alignment is not finite";
+  return al;
+}
+
+}  // namespace
+
 PlanarAlignment AlignToReference(const PlanarMotionSolution& w,
                                  const std::map<std::string, PlanarCameraSolution>& reference) {
   PlanarAlignment al;
@@ -283,6 +419,10 @@ PlanarAlignment AlignToReference(const PlanarMotionSolution& w,
     al.message = "no camera in common with the rig estimate";
     return al;
   }
+  // Perspective cameras (docs/math.md §D.3) on both sides: steps (1) and (2) from the camera poses.
+  bool perspective = true;
+  for (const auto& [k, cr] : common) perspective = perspective && cr->perspective && w.cameras[k].perspective;
+  if (perspective) return AlignPerspectiveToReference(w, common);
   double best = std::numeric_limits<double>::infinity(), sigma = 0.0, phi = 0.0;
   int eps = 1;
   for (int e : {1, -1}) {
@@ -359,47 +499,8 @@ PlanarAlignment AlignToReference(const PlanarMotionSolution& w,
   }
   const Eigen::VectorXd x = linalg::SolveLeastSquares(A, y);
 
-  // (3) psi, d_S: s_ref ~ R(psi) M s_win + d_S over the common points (2-D Procrustes, scale known).
-  std::vector<Eigen::Vector2d> ys, xs;
-  for (const auto& [k, cr] : common) {
-    const PlanarCameraSolution& cw = w.cameras[k];
-    for (std::size_t n = 0; n < cw.point_ids.size(); ++n) {
-      const std::optional<Eigen::Vector3d> sr = cr->FindPoint(cw.point_ids[n]);
-      if (!sr) continue;
-      ys.push_back(M * cw.points.col(static_cast<Eigen::Index>(n)).head<2>());
-      xs.push_back(sr->head<2>());
-    }
-  }
-  al.common_points = static_cast<int>(xs.size());
-  if (xs.empty()) {
-    al.message = "no object point in common with the rig estimate";
-    return al;
-  }
-  Eigen::Vector2d my = Eigen::Vector2d::Zero(), mx = Eigen::Vector2d::Zero();
-  for (std::size_t i = 0; i < xs.size(); ++i) {
-    my += ys[i];
-    mx += xs[i];
-  }
-  my /= static_cast<double>(xs.size());
-  mx /= static_cast<double>(xs.size());
-  double sc = 0, ss = 0;
-  for (std::size_t i = 0; i < xs.size(); ++i) {
-    const Eigen::Vector2d a = ys[i] - my, b = xs[i] - mx;
-    sc += a.dot(b);
-    ss += a.x() * b.y() - a.y() * b.x();
-  }
-  const double psi = (xs.size() >= 2 && std::hypot(sc, ss) > 0) ? std::atan2(ss, sc) : 0.0;
-
-  // As a gauge of the header: A_S = R(psi) M, phi_gauge = -psi (so A_P = M), beta_k, eps_k = +1.
-  PlanarGauge& g = al.gauge;
-  g.eps = eps;
-  g.phi = -psi;
-  g.A_S = PlanarRotation(psi) * M;
-  g.d_S = mx - PlanarRotation(psi) * my;
-  g.d_P = x.head<2>();
-  g.eps_k.assign(w.cameras.size(), 1);
-  g.beta_k.assign(w.cameras.size(), 0.0);
-  for (Eigen::Index k = 0; k < K; ++k) g.beta_k[static_cast<std::size_t>(k)] = x(2 + k);
+  // (3) psi, d_S and the gauge (ObjectGauge).
+  if (!ObjectGauge(w, common, M, eps, x.head<2>(), x.tail(K), &al)) return al;
 
   // Quality: camera agreement after alignment.
   const Eigen::Matrix3d G3inv = G3.inverse();
@@ -408,7 +509,7 @@ PlanarAlignment AlignToReference(const PlanarMotionSolution& w,
     const double den = cr->P.leftCols<3>().norm();
     if (den > 0) al.camera_rel_error = std::max(al.camera_rel_error, (c - cr->P.leftCols<3>()).norm() / den);
   }
-  al.ok = std::isfinite(al.camera_rel_error) && g.d_P.allFinite() && std::isfinite(psi) && x.allFinite();
+  al.ok = std::isfinite(al.camera_rel_error);
   if (!al.ok) al.message = "alignment is not finite";
   return al;
 }

@@ -69,6 +69,11 @@ PlanarErrors EvaluatePlanarSolution(const PlanarMotionSolution& estimate, const 
 // the cameras' offsets b and the heights of the common points (weighted by rho, so both are in pixels); (3) the
 // object rotation psi and d_S by 2-D Procrustes of the common points. The per-camera mirror eps_k stays +1 (the
 // solver resolves the axis sign). Needs >= 1 common camera (by id) and >= 1 common point (camera id, point id).
+// When every common camera has its perspective part on both sides (docs/math.md §D.3), (1) and (2) use the camera
+// poses instead (the affine approximations depend on each window's depths): the yaw closest to
+// sum_k R_ref^T R_win, then sig and d_P from the planar camera centres, beta_k from their heights (eps = +1);
+// camera_rel_error is then the larger of each camera's rotation difference (rad) and its centre's distance
+// relative to the reference centre's distance from the rig origin.
 struct PlanarAlignment {
   bool ok = false;
   std::string message;          // why not ok

@@ -20,8 +20,8 @@
 // Camera models (Options::camera_model): kAffine is the above; kPerspective (docs/math.md §D.3) solves the window
 // with lib/planar/perspective_solver.h (multi-start bundle adjustment; Options::intrinsics gives every camera's
 // K and lens) or, with `refine` and a warm start whose cameras are perspective, by a bundle adjustment from the
-// warm start alone, accepted when its RMS is at most Options::perspective_max_warm_rms_px (else the cold
-// solve). Its statuses are judged in the perspective model. Each camera then carries its pose and intrinsics
+// warm start alone (Options::refinement's iterations and tolerances, time_budget_ms), accepted when its RMS is
+// at most Options::perspective_max_warm_rms_px and the motion is not degenerate (else the cold solve). Its statuses are judged in the perspective model. Each camera then carries its pose and intrinsics
 // (PlanarCameraSolution::perspective) and, for the consumers of the affine model, P and rho of its affine
 // approximation (PerspectiveAffineApproximation). Per-camera clock offsets shift each camera's observation
 // times before BuildPlanarProblem matches frames (the problem's utimes are on the rig clock).

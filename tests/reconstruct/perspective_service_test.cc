@@ -3,6 +3,7 @@
 // windows use the perspective model (docs/math.md §D.3) with the warm start from the rig estimate, the final
 // estimate has every camera with its pose in metres, planar_motion_t carries model, units and T_camera_rig, and
 // the cameras and trajectory agree with the renderer's truth.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -100,6 +101,9 @@ TEST(PerspectiveService, TableRigReplayGivesAPerspectiveEstimateOfEveryCamera) {
   ReplayEvents(TagFrameEvents(obs, cfg), &router, &rec, &now);
   const planar::PlanarResult estimate = rec.RigEstimate();
   const ReconstructorStats stats = rec.stats();
+  std::vector<double> ms = stats.solve_ms;
+  std::sort(ms.begin(), ms.end());
+  std::printf("window solve wall ms: median %.1f, max %.1f (incl. the first, cold)\n", ms[ms.size() / 2], ms.back());
   std::printf("%ld windows, %ld OK, %ld merged; %s\n", static_cast<long>(stats.windows),
               static_cast<long>(stats.windows_ok), static_cast<long>(stats.windows_merged),
               estimate.BriefReport().c_str());
@@ -147,11 +151,12 @@ TEST(PerspectiveService, TableRigReplayGivesAPerspectiveEstimateOfEveryCamera) {
               "trajectory RMS %.1f mm, angle max %.3f deg; points RMS %.1f mm; trajectory reprojection RMS %.3f px\n",
               e.num_frames, e.camera_orientation_max_deg, 1000 * e.camera_position_max, 1000 * e.t_rms,
               e.angle_max_rad * 180 / M_PI, 1000 * e.points_rms, estimate.rms_px);
+  // The table-rig bounds (docs/math.md §D.3); measured: 0.04 deg, 1.7 mm, 0.4 mm, 0.255 px.
   EXPECT_GE(e.num_frames, 150);
-  EXPECT_LT(e.camera_orientation_max_deg, 0.5);
-  EXPECT_LT(e.camera_position_max, 0.03);  // measured 18 mm: the rig's metric scale is its first window's (0.45 % off)
-  EXPECT_LT(e.t_rms, 0.01);
-  EXPECT_LT(estimate.rms_px, 1.0);
+  EXPECT_LT(e.camera_orientation_max_deg, 0.3);
+  EXPECT_LT(e.camera_position_max, 0.010);
+  EXPECT_LT(e.t_rms, 0.003);
+  EXPECT_LT(estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);  // 1.2 x the noise floor
   fs::remove_all(dir);
 }
 

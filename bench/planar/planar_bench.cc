@@ -16,6 +16,8 @@
 #include "planar/planar_refinement.h"
 #include "planar/perspective_scene.h"
 #include "planar/perspective_solver.h"
+#include "planar/perspective_window.h"
+#include "planar/planar_pipeline.h"
 #include "planar/planar_scene.h"
 #include "planar/planar_solver.h"
 
@@ -141,7 +143,49 @@ void BM_PerspectiveSolve(benchmark::State& state) {
   state.counters["iterations"] = sum.iterations;
 }
 
+// One live window through the one pipeline (planar::SolvePlanarWindow with the service's real-time options and a
+// warm start from the truth in another gauge, as the rig estimate is): range(0) = 1 perspective model
+// (perspective_window.h), 0 the affine model on the affine bench window (baseline, same run).
+void BM_LiveWindow(benchmark::State& state) {
+  const bool perspective = state.range(0) == 1;
+  PlanarPipelineOptions o = RealTimePipelineOptions();
+  PlanarMotionProblem problem;
+  PlanarGauge g;
+  g.phi = 0.3;
+  g.A_S = 1.1 * PlanarRotation(0.2);
+  g.d_P = Eigen::Vector2d(0.1, -0.2);
+  g.eps_k.assign(4, 1);
+  g.beta_k.assign(4, 0.05);
+  if (perspective) {
+    const PerspectiveScene scene = PerspectiveBenchScene();
+    problem = scene.problem.observations;
+    o.camera_model = PlanarCameraModel::kPerspective;
+    for (std::size_t k = 0; k < scene.problem.intrinsics.size(); ++k)
+      o.intrinsics[problem.cameras[k].id] = scene.problem.intrinsics[k];
+    PlanarMotionSolution initial = FromPerspectiveSolution(scene.truth, scene.problem.intrinsics);
+    ApplyGauge(g, &initial);
+    o.initial = initial;
+  } else {
+    const PlanarScene scene = BenchScene(60);
+    problem = scene.problem;
+    PlanarMotionSolution initial = scene.truth;
+    ApplyGauge(g, &initial);
+    o.initial = ToAxisFrame(initial);
+  }
+  o.Check();
+  PlanarResult r;
+  for (auto _ : state) {
+    r = SolvePlanarWindow(problem, o);
+    benchmark::DoNotOptimize(r.solution.angle.data());  // (DoNotOptimize(double&) clobbers the double: "+r")
+  }
+  if (!r.ok() || r.refined_from != PlanarRefinedFrom::kWarmStart) state.SkipWithError("not refined from the warm start");
+  state.counters["rms_px"] = benchmark::Counter(r.rms_px);
+  state.counters["iterations"] = benchmark::Counter(
+      r.perspective_warm ? r.perspective_warm->iterations : (r.refinement ? r.refinement->iterations : 0));
+}
+
 BENCHMARK(BM_PerspectiveRefine)->Arg(0)->Arg(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LiveWindow)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PerspectiveSolve)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_ThinBdcsvdOfW)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ClosedFormSolve)->Arg(60)->Arg(300)->Unit(benchmark::kMicrosecond);

@@ -9,12 +9,6 @@
 namespace rigrecon::planar {
 namespace {
 
-Eigen::Matrix3d RotZ(double a) {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  R.topLeftCorner<2, 2>() = PlanarRotation(a);
-  return R;
-}
-
 const Eigen::Matrix2d kJ = (Eigen::Matrix2d() << 0, -1, 1, 0).finished();
 
 }  // namespace
@@ -114,7 +108,7 @@ PerspectiveErrors Evaluate(const PerspectivePlanarSolution& est, const Perspecti
   const double thS = std::atan2(x[1], x[0]);
   const Eigen::Matrix2d AS = x[0] * Eigen::Matrix2d::Identity() + x[1] * kJ;
   const Eigen::Vector2d dS = x.segment<2>(2), dP = x.segment<2>(4);
-  const Eigen::Matrix3d Rw = RotZ(c + thS);
+  const Eigen::Matrix3d Rw = AxisRotation(c + thS);
 
   PerspectivePlanarSolution al = est;
   for (Eigen::Index f = 0; f < al.angle.size(); ++f) {
@@ -176,7 +170,7 @@ PerspectiveErrors Evaluate(const PerspectivePlanarSolution& est, const Perspecti
     // Distance to the camera's points, mean over the truth's frames.
     Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
     for (Eigen::Index f = 0; f < gt.angle.size(); ++f)
-      centroid += (RotZ(gt.angle[f]) * g.points).rowwise().mean() + Eigen::Vector3d(gt.t(0, f), gt.t(1, f), 0.0);
+      centroid += (AxisRotation(gt.angle[f]) * g.points).rowwise().mean() + Eigen::Vector3d(gt.t(0, f), gt.t(1, f), 0.0);
     centroid /= static_cast<double>(std::max<Eigen::Index>(gt.angle.size(), 1));
     const double dist = g.points.cols() > 0 ? (Cg - centroid).norm() : Cg.norm();
     e.camera_position_max = std::max(e.camera_position_max, (Ca - Cg).norm());

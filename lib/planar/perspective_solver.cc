@@ -24,12 +24,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
-Eigen::Matrix3d RotZ(double a) {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  R.topLeftCorner<2, 2>() = PlanarRotation(a);
-  return R;
-}
-
 // Residual of one observation (docs/math.md §D.1), pixels:
 //   X = R(e3, alpha) s + (t, 0);  X_c = R0 Exp(dw) (X - C);  r = K distort(X_c[0:2] / X_c[2]) - u.
 // Parameter blocks: pose (alpha, t1, t2) of the frame, dw (3, rotation increment in rig coordinates, right of the
@@ -160,7 +154,7 @@ Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& sol,
   const Eigen::Matrix3d R = c.T_camera_rig.topLeftCorner<3, 3>();
   const Eigen::Vector3d tc = c.T_camera_rig.topRightCorner<3, 1>();
   for (Eigen::Index f = 0; f < F; ++f) {
-    const Eigen::Matrix3d Rf = RotZ(sol.angle[f]);
+    const Eigen::Matrix3d Rf = AxisRotation(sol.angle[f]);
     for (Eigen::Index n = 0; n < c.points.cols(); ++n) {
       Eigen::Vector3d X = Rf * c.points.col(n);
       X.head<2>() += sol.t.col(f);
@@ -192,7 +186,7 @@ double CameraMinimumDepth(const PerspectivePlanarSolution& sol, std::size_t k) {
   const Eigen::RowVector3d r3 = c.T_camera_rig.block<1, 3>(2, 0);
   const double t3 = c.T_camera_rig(2, 3);
   for (Eigen::Index f = 0; f < sol.angle.size(); ++f) {
-    const Eigen::Matrix3d Rf = RotZ(sol.angle[f]);
+    const Eigen::Matrix3d Rf = AxisRotation(sol.angle[f]);
     for (Eigen::Index n = 0; n < c.points.cols(); ++n) {
       Eigen::Vector3d X = Rf * c.points.col(n);
       X.head<2>() += sol.t.col(f);
@@ -272,7 +266,7 @@ void ApplyPerspectiveGauge(double tag_size, PerspectivePlanarSolution* sol, doub
     Eigen::Vector2d v = R.row(2).head<2>().transpose();
     if (v.norm() < 1e-6) v = R.row(0).head<2>().transpose();
     const double psi = -std::atan2(v.y(), v.x());
-    const Eigen::Matrix3d Rz = RotZ(psi);
+    const Eigen::Matrix3d Rz = AxisRotation(psi);
     for (Eigen::Index f = 0; f < F; ++f) sol->t.col(f) = PlanarRotation(psi) * sol->t.col(f);
     for (auto& c : sol->cameras) {
       c.points = Rz * c.points;
@@ -481,7 +475,7 @@ PerspectivePlanarSolution AffineToPerspective(const PlanarMotionSolution& aff, b
     Eigen::Vector3d X0 = Eigen::Vector3d::Zero();
     for (Eigen::Index f = 0; f < out.angle.size(); ++f) {
       Eigen::Vector3d tf(out.t(0, f), out.t(1, f), 0.0);
-      X0 += (RotZ(out.angle[f]) * pc.points).rowwise().mean() + tf;
+      X0 += (AxisRotation(out.angle[f]) * pc.points).rowwise().mean() + tf;
     }
     X0 /= static_cast<double>(std::max<Eigen::Index>(out.angle.size(), 1));
     const Eigen::Vector2d b = c.P.col(3);

@@ -13,12 +13,6 @@
 namespace rigrecon::planar {
 namespace {
 
-Eigen::Matrix3d RotZ(double a) {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  R.topLeftCorner<2, 2>() = PlanarRotation(a);
-  return R;
-}
-
 // Mean depth X_c[2] of camera k's points over the frames (rig units).
 double MeanDepth(const PerspectivePlanarSolution& s, std::size_t k) {
   const PerspectiveCameraSolution& c = s.cameras[k];
@@ -27,7 +21,7 @@ double MeanDepth(const PerspectivePlanarSolution& s, std::size_t k) {
   double sum = 0.0;
   Eigen::Index count = 0;
   for (Eigen::Index f = 0; f < s.angle.size(); ++f) {
-    const Eigen::Matrix3d Rf = RotZ(s.angle[f]);
+    const Eigen::Matrix3d Rf = AxisRotation(s.angle[f]);
     const Eigen::Vector3d tf(s.t(0, f), s.t(1, f), 0.0);
     for (Eigen::Index n = 0; n < c.points.cols(); ++n) {
       sum += (R * (Rf * c.points.col(n) + tf) + tc).z();
@@ -51,7 +45,7 @@ bool TriangulatePoint(const PerspectivePlanarSolution& s, const PerspectiveCamer
   for (Eigen::Index f = 0; f < F; ++f) {
     const camera::UnprojectResult un = undistorter.Unproject(Eigen::Vector2d(W(f, 2 * n), W(f, 2 * n + 1)));
     if (!un.ok()) return false;
-    const Eigen::Matrix3d Af = R * RotZ(s.angle[f]);
+    const Eigen::Matrix3d Af = R * AxisRotation(s.angle[f]);
     const Eigen::Vector3d bf = R * Eigen::Vector3d(s.t(0, f), s.t(1, f), 0.0) + tc;
     A.row(2 * f) = Af.row(0) - un.xy.x() * Af.row(2);
     A.row(2 * f + 1) = Af.row(1) - un.xy.y() * Af.row(2);

@@ -83,6 +83,16 @@ int RunSolveCommand(io::Observations obs, const std::string& out, bool refine, d
 
 namespace {
 
+// The keys both eval JSON files end with, then the file.
+template <typename Errors>
+void WriteEvalJson(const Errors& e, double rms_px, const std::string& path, io::Json* j) {
+  (*j)["num_frames"] = e.num_frames;
+  (*j)["num_points"] = e.num_points;
+  (*j)["num_cameras"] = e.num_cameras;
+  (*j)["rms_px"] = rms_px;
+  io::WriteTextFile(path, io::DumpJson(*j, 1) + "\n");
+}
+
 // A perspective result (docs/math.md §D.3 gauge, perspective_eval.h): metric results are scored with the scale
 // fixed (positions in metres), others after fitting it (positions relative to each camera's distance).
 int RunPerspectiveEval(const PlanarResult& result, const io::GroundTruth& gt, const std::string& result_path,
@@ -124,11 +134,7 @@ int RunPerspectiveEval(const PlanarResult& result, const io::GroundTruth& gt, co
     j["camera_orientation_max_deg"] = e.camera_orientation_max_deg;
     if (metric) j["camera_position_max_m"] = e.camera_position_max;
     j["camera_position_rel_max"] = e.camera_position_rel_max;
-    j["num_frames"] = e.num_frames;
-    j["num_points"] = e.num_points;
-    j["num_cameras"] = e.num_cameras;
-    j["rms_px"] = result.rms_px;
-    io::WriteTextFile(json_out, io::DumpJson(j, 1) + "\n");
+    WriteEvalJson(e, result.rms_px, json_out, &j);
   }
   return 0;
 }
@@ -163,11 +169,7 @@ int RunEvalCommand(const std::string& result_path, const std::string& truth_path
     j["points_rel"] = e.points_rel;
     j["camera_rel"] = e.camera_rel;
     j["camera_translation_rel"] = e.camera_translation_rel;
-    j["num_frames"] = e.num_frames;
-    j["num_points"] = e.num_points;
-    j["num_cameras"] = e.num_cameras;
-    j["rms_px"] = result.rms_px;
-    io::WriteTextFile(json_out, io::DumpJson(j, 1) + "\n");
+    WriteEvalJson(e, result.rms_px, json_out, &j);
   }
   return 0;
 }

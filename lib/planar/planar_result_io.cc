@@ -203,19 +203,27 @@ void WritePlanarResult(const PlanarResult& result, const std::string& path) {
   io::WriteTextFile(path, PlanarResultToJson(result) + "\n");
 }
 
+namespace {
+// The truth's object frames (utime, angle, t) into either solution layout.
+template <typename Solution>
+void TruthFrames(const io::GroundTruth& gt, Solution* s) {
+  const auto F = static_cast<Eigen::Index>(gt.object_frames.size());
+  s->angle.resize(F);
+  s->t.resize(2, F);
+  for (Eigen::Index f = 0; f < F; ++f) {
+    const auto& fr = gt.object_frames[static_cast<std::size_t>(f)];
+    s->utimes.push_back(fr.utime);
+    s->angle[f] = fr.angle;
+    s->t.col(f) = fr.t;
+  }
+}
+}  // namespace
+
 PlanarMotionSolution TruthToSolution(const io::GroundTruth& gt) {
   PlanarMotionSolution s;
   s.axis = gt.axis;
   s.plane_basis = gt.plane_basis;
-  const auto F = static_cast<Eigen::Index>(gt.object_frames.size());
-  s.angle.resize(F);
-  s.t.resize(2, F);
-  for (Eigen::Index f = 0; f < F; ++f) {
-    const auto& fr = gt.object_frames[static_cast<std::size_t>(f)];
-    s.utimes.push_back(fr.utime);
-    s.angle[f] = fr.angle;
-    s.t.col(f) = fr.t;
-  }
+  TruthFrames(gt, &s);
   for (const auto& c : gt.cameras) {
     if (!c.P_affine) throw InputError("ground truth: camera '" + c.id + "' has no P_affine to score against");
     PlanarCameraSolution cs;
@@ -239,15 +247,7 @@ PerspectivePlanarSolution TruthToPerspectiveSolution(const io::GroundTruth& gt,
   U << gt.plane_basis.transpose(), gt.axis.transpose();
   Eigen::Matrix4d T_world_axis = Eigen::Matrix4d::Identity();
   T_world_axis.topLeftCorner<3, 3>() = U.transpose();
-  const auto F = static_cast<Eigen::Index>(gt.object_frames.size());
-  s.angle.resize(F);
-  s.t.resize(2, F);
-  for (Eigen::Index f = 0; f < F; ++f) {
-    const auto& fr = gt.object_frames[static_cast<std::size_t>(f)];
-    s.utimes.push_back(fr.utime);
-    s.angle[f] = fr.angle;
-    s.t.col(f) = fr.t;
-  }
+  TruthFrames(gt, &s);
   if (intrinsics != nullptr) intrinsics->clear();
   for (const auto& c : gt.cameras) {
     if (!c.K || !c.T_camera_world)

@@ -164,6 +164,12 @@ Eigen::Matrix2d PlanarRotation(double angle) {
   return (Eigen::Matrix2d() << c, -s, s, c).finished();
 }
 
+Eigen::Matrix3d AxisRotation(double angle) {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  R.topLeftCorner<2, 2>() = PlanarRotation(angle);
+  return R;
+}
+
 Eigen::MatrixXd ReprojectCamera(const PlanarMotionSolution& solution, int camera_index) {
   const PlanarCameraSolution& cam = solution.cameras[static_cast<std::size_t>(camera_index)];
   const Eigen::Index F = solution.angle.size();

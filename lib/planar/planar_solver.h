@@ -239,5 +239,7 @@ double ReprojectionRms(const PlanarMotionProblem& problem, const PlanarMotionSol
 
 // R(e3, angle) restricted to the plane: [[c, -s], [s, c]].
 Eigen::Matrix2d PlanarRotation(double angle);
+// R(e3, angle), 3x3 (the rotation of the object about the axis in an axis frame).
+Eigen::Matrix3d AxisRotation(double angle);
 
 }  // namespace rigrecon::planar

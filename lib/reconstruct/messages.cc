@@ -79,16 +79,20 @@ refplane_t RefplaneMessage(const RefplaneEstimate& r, int64_t utime, int64_t seq
   refplane_t msg{};
   msg.utime = utime;
   msg.seq = seq;
-  msg.status = r.status;
-  msg.status_name = r.status_name;
+  msg.status = static_cast<int32_t>(r.status);  // refplane_t.lcm: refplane::Status as integer
+  msg.status_name = r.status_name();
   msg.message = r.message;
-  msg.frame_kind = r.frame_kind;
-  for (const auto& [id, x] : r.points) {
+  msg.frame_kind = refplane::FrameKindName(r.frame_kind);
+  // Off-plane points, then the plane points (x, y, w) as their finite representative (an id in both: the
+  // off-plane one).
+  std::map<std::string, Eigen::Vector3d> points = r.points;
+  for (const auto& [id, x] : r.plane_points) points.emplace(id, x);
+  for (const auto& [id, x] : points) {
     msg.point_ids.push_back(id);
     msg.points.push_back({x.x(), x.y(), x.z()});
   }
   msg.num_points = static_cast<int32_t>(msg.point_ids.size());
-  for (const RefplaneView& v : r.views) {
+  for (const refplane::ViewResult& v : r.views) {
     refplane_view_t rv{};
     rv.utime = v.utime;
     rv.seq = msg.seq;
@@ -104,7 +108,7 @@ refplane_t RefplaneMessage(const RefplaneEstimate& r, int64_t utime, int64_t seq
   msg.rms_px = r.rms_px;
   msg.excluded_ids = r.excluded_points;
   msg.num_excluded = static_cast<int32_t>(msg.excluded_ids.size());
-  msg.solve_time_ms = zero_times ? 0.0 : r.solve_time_ms;
+  msg.solve_time_ms = zero_times ? 0.0 : r.timings.total_ms;
   return msg;
 }
 
@@ -142,6 +146,25 @@ reconstruct_status_t StatusMessage(const StatusReport& r) {
   s.solve_ms_p99 = static_cast<float>(r.solve_ms_p99);
   s.latency_ms_p50 = static_cast<float>(r.latency_ms_p50);
   s.latency_ms_p99 = static_cast<float>(r.latency_ms_p99);
+  const std::size_t n = r.camera_ids.size();
+  auto per_camera = [n](std::vector<double> v, double missing) {
+    v.resize(n, missing);
+    return v;
+  };
+  s.clock_state = r.clock_state;
+  s.clock_status = r.clock_status;
+  s.clock_message = r.clock_message;
+  s.clock_offset_us = per_camera(r.clock_offset_us, 0.0);
+  s.clock_offset_std_us = per_camera(r.clock_offset_std_us, -1.0);
+  s.clock_estimate_us = per_camera(r.clock_estimate_us, 0.0);
+  s.clock_estimate_std_us = per_camera(r.clock_estimate_std_us, -1.0);
+  s.clock_camera_state = r.clock_camera_state;
+  s.clock_camera_state.resize(n, "configured");
+  s.clock_estimates = r.clock_estimates;
+  s.clock_applied = r.clock_applied;
+  s.clock_jumps = r.clock_jumps;
+  s.clock_estimate_ms_p50 = static_cast<float>(r.clock_estimate_ms_p50);
+  s.clock_estimate_ms_p99 = static_cast<float>(r.clock_estimate_ms_p99);
   return s;
 }
 

@@ -59,6 +59,18 @@ MergePolicy MakeMergePolicy(const config::ReconstructConfig& r) {
           r.reanchor_min_rig_rms_px};
 }
 
+std::vector<std::string> ConfiguredIds(const config::RigConfig& rig) {
+  std::vector<std::string> ids;
+  for (const auto& c : rig.cameras) ids.push_back(c.id);
+  return ids;
+}
+
+std::vector<int64_t> ConfiguredOffsets(const config::RigConfig& rig) {
+  std::vector<int64_t> offsets;
+  for (const auto& c : rig.cameras) offsets.push_back(c.clock_offset_us);
+  return offsets;
+}
+
 // Checked before any member is built from it.
 const config::RigConfig& Checked(const config::RigConfig& rig) {
   rig.Check();
@@ -76,6 +88,8 @@ Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions 
     : rig_cfg_(Checked(rig)),
       options_(options),
       merge_policy_(MakeMergePolicy(rig.reconstruct)),
+      camera_gate_(CameraResidualGate::Options{rig.reconstruct.merge_camera_jump_factor,
+                                               rig.reconstruct.merge_camera_jump_floor_px, 20}),
       planar_(planar),
       refplane_(refplane),
       sink_(sink),
@@ -84,6 +98,8 @@ Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions 
       sync_(MakeSyncOptions(rig)),
       window_(MakeWindowOptions(rig.reconstruct)),
       trajectory_(rig.reconstruct.max_trajectory_frames),
+      clocks_(rig.reconstruct.clock, ConfiguredIds(rig),
+             ConfiguredOffsets(rig), {rig.tags.object_ids.begin(), rig.tags.object_ids.end()}),
       queue_(options.async_solve) {
   RIGRECON_CHECK(planar_ != nullptr);
   RIGRECON_CHECK(sink_ != nullptr);
@@ -113,6 +129,7 @@ void Reconstructor::Attach(bus::MessageRouter* router) {
 
 void Reconstructor::Attach(bus::Bus* bus) {
   router_ = &bus->router();
+  live_bus_ = true;
   // Queue of 1000 datagrams (~8 s of 4 cameras at 30 fps, ~2 MB): a slow window does not lose frames.
   bus->Subscribe<tag_frame_t>(
       names_.TagsPattern(), [this](const tag_frame_t& f, const bus::ReceiveInfo& i) { OnTagFrame(f, i); },
@@ -143,6 +160,7 @@ void Reconstructor::StartOver() {
   last_window_.reset();
   last_ok_window_.reset();
   std::fill(last_frame_utime_.begin(), last_frame_utime_.end(), 0);
+  clocks_.Reset();  // the configured offsets again, as sync_ has them
 }
 
 void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&) {
@@ -158,8 +176,41 @@ void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&
     for (int c = 0; c < 4; ++c) points[sync::PointId(d.id, c)] = Eigen::Vector2d(d.corners[c][0], d.corners[c][1]);
     points[sync::PointId(d.id, -1)] = Eigen::Vector2d(d.center[0], d.center[1]);
   }
+  if (const auto moved = clocks_.Observe(k, frame.utime, frame.seq, points)) sync_.SetClockOffset(k, *moved);
   sync_.Add(frame.camera_id, frame.utime, frame.seq, std::move(points));
   for (sync::SyncedFrame& f : sync_.Poll()) OnSynced(std::move(f));
+  if (clocks_.Due()) EstimateClocks();
+}
+
+void Reconstructor::EstimateClocks() {
+  std::shared_ptr<ClockJob> job = clocks_.Prepare();
+  if (!job) return;
+  queue_.Submit(SolveQueue::Lane::kClock, [job] { ClockEstimator::Execute(job.get()); },
+                [this, job] { CompleteClock(*job); });
+}
+
+// New offsets re-stamp the frames still in the synchroniser; a large change also starts a new reconstruction
+// (window history, rig estimate, trajectory: all built on the old clocks). Counters and seqs continue.
+void Reconstructor::CompleteClock(const ClockJob& job) {
+  const ClockDecision d = clocks_.Complete(job, options_.deterministic);
+  for (const auto& [k, offset] : d.new_offsets) sync_.SetClockOffset(k, offset);
+  if (!d.note.empty()) GetLogger("reconstruct")->info("{}", d.note);
+  if (!d.restart) return;
+  ++clock_epoch_;
+  // The history again from the raw frames held by the estimator, synchronised with the new offsets (no window is
+  // solved on the way; the next frame makes one due).
+  sync::SyncOptions so = MakeSyncOptions(rig_cfg_);
+  for (const ClockCameraState& c : clocks_.cameras()) so.clock_offset_us[c.id] = c.offset_us;
+  sync_ = sync::FrameSynchronizer(so);
+  window_ = SlidingWindow(MakeWindowOptions(rig_cfg_.reconstruct));
+  for (const ClockEstimator::RawFrame& f : clocks_.History()) {
+    sync_.Add(context_.camera_ids[static_cast<std::size_t>(f.camera)], f.camera_utime, f.seq, *f.points);
+    for (sync::SyncedFrame& s : sync_.Poll()) window_.Add(std::move(s));
+  }
+  rig_ = AccumulatedRig{};
+  trajectory_ = Trajectory(rig_cfg_.reconstruct.max_trajectory_frames);
+  last_window_.reset();
+  last_ok_window_.reset();
 }
 
 void Reconstructor::OnSynced(sync::SyncedFrame frame) {
@@ -175,6 +226,7 @@ struct Reconstructor::PlanarJob {
   int64_t window_utime = 0;           // µs, rig clock, newest synchronised frame of the window
   int64_t newest_exposure_utime = 0;  // µs, its newest exposure (latency reference)
   bool after_finish = false;          // solved by Finish(): not a live latency sample
+  int64_t clock_epoch = 0;            // a window prepared before new clock offsets restarted is not merged
   double prepare_ms = 0, prepare_cpu_ms = 0;
   planar::PlanarResult estimate;      // filled by ExecutePlanar
   double execute_ms = 0, execute_cpu_ms = 0;
@@ -227,6 +279,7 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
   job->window_utime = window_.newest().utime;
   job->newest_exposure_utime = window_.newest().newest_exposure_utime;
   job->after_finish = finished_;
+  job->clock_epoch = clock_epoch_;
   return job;
 }
 
@@ -254,10 +307,12 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
   ++stats_.windows;
   std::string note;
   planar::PlanarResult published = e;
-  if (e.ok()) {
+  if (e.ok() && job->clock_epoch == clock_epoch_) {
     ++stats_.windows_ok;
     e.solution = planar::ToAxisFrame(e.solution);
     MergeDecision decision = DecideMerge(e, rig_, merge_policy_);
+    GateCameraJump(camera_gate_.Judge(PerCameraRmsPx(e.solution, job->input.obs)), &decision);
+    if (decision.action == MergeAction::kRejectCameraJump) ++stats_.windows_gated;
     ApplyMerge(decision, &rig_);
     if (decision.merges()) ++stats_.windows_merged;
     if (decision.action == MergeAction::kReanchor) ++stats_.reanchored;
@@ -313,8 +368,7 @@ void Reconstructor::ExecuteRefplane(RefplaneJob* job) {
   RefplaneEstimate& r = job->estimate;
   const io::Observations& obs = job->input.obs;
   if (obs.frames.size() < 2) {
-    r.status = -1;
-    r.status_name = "NOT_ENOUGH_VIEWS";
+    r.status = r.linear_status = refplane::Status::kTooFewViews;
     r.message = std::to_string(obs.frames.size()) + " camera(s) see the reference tag " +
                 std::to_string(job->reference_id) + "; need 2";
   } else {
@@ -328,7 +382,7 @@ void Reconstructor::CompleteRefplane(RefplaneJob* job) {
   ++stats_.refplane_solves;
   if (r.ok()) ++stats_.refplane_ok;
   stats_.refplane_ms.push_back(job->prepare_ms + job->execute_ms);
-  last_refplane_status_ = r.status_name;
+  last_refplane_status_ = r.status_name();
   sink_->OnRefplane(RefplaneMessage(r, job->utime, refplane_seq_++, options_.deterministic));
 }
 
@@ -354,6 +408,13 @@ reconstruct_status_t Reconstructor::MakeStatus(const std::string& st) {
   r.frames_accepted = frames_accepted_;
   r.last_frame_utime = last_frame_utime_;
   if (router_) r.rejects = router_->counters().Snapshot(false);
+  if (camera_gate_.gated() > 0) r.rejects.emplace_back("camera_residual_jump", camera_gate_.gated());
+  // Live: datagrams the kernel dropped on this process's sockets before liblcm saw them (full receive buffer;
+  // SECURITY.md "Exposure of the bus"), summed over its UDP sockets since they were opened.
+  if (live_bus_) {
+    const int64_t drops = bus::UdpReceiveDrops();
+    if (drops > 0) r.rejects.emplace_back("udp_receive_drops", drops);
+  }
   for (std::size_t k = 0; k < context_.camera_ids.size(); ++k) {
     r.sync_too_late += sync_.stats(static_cast<int>(k)).too_late;
     r.sync_duplicates += sync_.stats(static_cast<int>(k)).duplicates;
@@ -370,6 +431,7 @@ reconstruct_status_t Reconstructor::MakeStatus(const std::string& st) {
   }
   r.latency_ms_p50 = latency_ms_.Percentile(50);
   r.latency_ms_p99 = latency_ms_.Percentile(99);
+  AddClockReport(clocks_, &r);
   return StatusMessage(r);
 }
 
@@ -409,7 +471,9 @@ planar::PlanarResult Reconstructor::RigEstimate() const {
   in.windows = stats_.windows;
   in.window_size = rig_cfg_.reconstruct.window;
   for (double ms : stats_.solve_ms) in.total_solve_ms += ms;
-  return RigEstimateResult(in);
+  planar::PlanarResult result = RigEstimateResult(in);
+  AddClockOffsets(clocks_, &result);
+  return result;
 }
 
 }  // namespace rigrecon::reconstruct

@@ -2,13 +2,13 @@
 // Using a Reference Plane", IJCV 49(2/3), 2002. Details the paper leaves open: docs/math.md §B.
 //
 // Problem. m views (images), n 3-D points; four coplanar reference points visible in every view. Per view j
-// the basis homography H_j (3x3, pixels <- canonical basis, Eq 23, MATH B.1) maps the four reference image
+// the basis homography H_j (3x3, pixels <- canonical basis, Eq 23, docs/math.md §B.1) maps the four reference image
 // points to e1, e2, e3, (1,1,1). In that projective frame the reference plane is the plane at infinity, every
 // camera is P_j = H_j [I | -Q_j] (Eq 14/15) and a normalised image point satisfies
 //     p'_ij = H_j^-1 x_ij  ~  P_i - Q_j                                     (Eq 11, P_i, Q_j non-homogeneous)
 // so  p'_ij x (P_i - Q_j) = 0  is LINEAR in all points and all centres at once (Eq 12-13). Stacking these
 // for every observation gives S z = 0, z = (P_1..P_n, Q_1..Q_m) in R^{3(n+m)}, S sparse with 6 non-zeros per
-// row (MATH B.2). Missing data = omitted rows.
+// row (docs/math.md §B.2). Missing data = omitted rows.
 //
 // Rows kept (B.2): for a unit ray d = p'/|p'| we use the two rows [a^T; b^T] where (a, b) is an orthonormal
 // basis of d^perp. Because [d]_x^T [d]_x = I - d d^T = a a^T + b b^T, this has exactly the same least-squares
@@ -33,16 +33,23 @@
 //
 // Points on the reference plane (Sec 3.1, B.5) have W = 0 and add null vectors; they are ranked by parallax,
 // excluded and reconstructed separately (Eq 17, or triangulated with the recovered centres). Departure from
-// MATH B.5 (measured, refplane_diagnostics_test): with k exactly on-plane points left in S the null space has
+// docs/math.md §B.5 (measured, refplane_diagnostics_test): with k exactly on-plane points left in S the null space has
 // dimension 3 + k, not 4 + k, because the true solution is no null vector any more (P_i - Q_j would have to be
 // parallel to X_i in every view); with k = 1 the dimension is the generic 4 and the null vector is spurious, so
 // zero-parallax points left in S are reported as kCriticalConfiguration by an explicit parallax test.
 //
 // Metric mode (Sec 3.3-3.4, B.7): with K_j and R_j (R_camera_world) known, H_j = K_j R_j is the infinite
 // homography, p' = R_j^T K_j^-1 x and the same null space gives a metric reconstruction up to scale and
-// translation; cameras K_j R_j [I | -C_j]. The reference points are then ordinary points.
+// translation; cameras K_j R_j [I | -C_j]. The reference points are then ordinary points (in S, but not in
+// rms_px, which is over the non-reference observations in both modes). Near-plane points (low parallax w.r.t.
+// the plane at infinity: far points) are excluded from S as in projective mode and triangulated as finite
+// points with the recovered centres (Sec 5's separate reconstruction; at infinity only when their rays are
+// exactly parallel). A view that sees only the reference keeps its place: it has 4 points and its R.
 //
-// Nothing in Solve() throws: every degenerate input is a Status (STYLE.md). Options::Check() throws
+// Steps: Solve runs the named steps of refplane_solver_steps.h (PrepareViews, BuildProblem, Parallax, the
+// near-plane exclusion and null-space estimate, MetricGaugeFrom, PredictError, JudgeStatus), each testable alone.
+//
+// Nothing in Solve() throws: every degenerate input is a Status. Options::Check() throws
 // rigrecon::InputError for bad options (call it at the boundary).
 #pragma once
 
@@ -122,6 +129,10 @@ struct RefPlaneOptions {
   // their mean side length (1-2, 2-3, 3-4, 4-1) scaled to this value (world units); otherwise the centroid of
   // all points is the origin and their RMS radius 1.
   double metric_reference_side = 1.0;
+  // Metric gauge from a known reference geometry (refplane_reference.h): world coordinates of the four reference
+  // points; when set and the four are reconstructed, the least-squares scale and translation that put them there
+  // (rotation: the R_camera_world of the views, e.g. from the same geometry). Replaces metric_reference_side.
+  std::optional<std::array<Eigen::Vector3d, 4>> reference_world;
 
   Weighting weighting = Weighting::kReprojection;
   int reweight_max_iterations = 10;      // re-solves after the first (kReprojection)
@@ -131,7 +142,7 @@ struct RefPlaneOptions {
   bool reweight_depth_constraint = true;
 
   // Normalisation of the first (unit-ray) solve, B.6: B of Eq 26 and the scales s_ij = dis(P_i) (Eq 24).
-  // Off by default: MATH C.3 measured both as harmful or fragile (bench/RESULTS.md repeats that).
+  // Off by default: docs/math.md §C.3 measured both as harmful or fragile (bench/RESULTS.md repeats that).
   bool use_basis_normalization = false;
   bool use_parallax_scales = false;
 
@@ -167,7 +178,7 @@ struct RefPlaneOptions {
   // pixel_sigma when > 0, else estimated from the residual (rms * sqrt(2N / (2N - 3(n+m) + 4))). Relative to
   // the RMS spread of points and centres; first order, so it is a lower bound near a critical configuration.
   double pixel_sigma = 0;              // px per coordinate; 0: estimate from the residual
-  double max_predicted_error = 0.05;
+  double max_predicted_error = 0.1;
   // false: skip the Jacobian factorisation (one more null-space solve of the same pattern) and the test; for
   // measuring its cost (bench/refplane_sparse). predicted_error is then 0.
   bool predict_error = true;
@@ -272,7 +283,8 @@ struct RefPlaneResult {
   double max_predicted_error = 0;     // the limit the status was judged against (Options::max_predicted_error)
   std::vector<double> jacobian_singular_values;
   std::map<std::string, double> parallax_px; // B.5 parallax of every used point
-  double rms_px = 0;                         // RMS reprojection error over non-reference observations (B.4)
+  double rms_px = 0;                         // RMS reprojection error over non-reference observations (B.4),
+                                             // both modes (metric: the reference points are in S, not in rms_px)
   double rms_px_unit_rays = 0;               // RMS of the first (unit-ray) solve
   bool refined = false;                      // bundle adjustment applied (refplane_refinement.h)
   double rms_px_before_refine = 0;           // rms_px of the linear solution
@@ -310,7 +322,9 @@ class RefPlaneSolver {
 RefPlaneResult SolveRefPlane(const std::vector<View>& views, const std::array<std::string, 4>& reference,
                              const RefPlaneOptions& options = {});
 
-// RMS reprojection error (px) of `result` against the non-reference observations of `views` (B.4).
+// RMS reprojection error (px) of `result` against the non-reference observations of `views` (B.4), both modes.
 double ReprojectionRms(const RefPlaneResult& result, const std::vector<View>& views);
+// The same over every observation the result explains when include_reference (the reference points too).
+double ReprojectionRms(const RefPlaneResult& result, const std::vector<View>& views, bool include_reference);
 
 }  // namespace rigrecon::refplane

@@ -1,6 +1,7 @@
 // Result JSON round trip, reference-id parsing, the batch binaries end to end (rigrecon-solve / rigrecon-eval
 // refplane on files written from a synthetic scene), bundle adjustment and the Sturm-Triggs baseline, and the
 // metric helpers (vanishing points, reference square).
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -102,6 +103,19 @@ class Binaries : public ::testing::Test {
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
   }
   std::string Log() { return io::ReadTextFile((dir_ / "log.txt").string()); }
+  // A noise-free random scene with full visibility written to obs_ / truth_.
+  Scene WriteRandomScene(uint64_t seed, int num_points, int num_views) {
+    RandomSceneOptions so;
+    so.seed = seed;
+    so.num_points = num_points;
+    so.num_views = num_views;
+    Scene s = RandomScene(so);
+    obs_ = (dir_ / "obs.json").string();
+    truth_ = (dir_ / "truth.json").string();
+    WriteScene(s, obs_, truth_);
+    return s;
+  }
+  std::string obs_, truth_;
   std::string bin_;
   fs::path dir_;
 };
@@ -140,6 +154,101 @@ TEST_F(Binaries, SolveAndEvalProjectiveAndMetric) {
   ASSERT_EQ(Run(bin_ + "rigrecon-eval refplane --result " + out + " --truth " + truth + " --json " + ev +
                 " --max-rel 0.05"), 0) << Log();
   EXPECT_EQ(io::ParseJson(io::ReadTextFile(ev), "eval")["alignment"], "similarity");
+}
+
+TEST_F(Binaries, MetricFromReferenceGeometryAndFromVanishingPoints) {
+  const int num_points = 20;
+  const Scene s = WriteRandomScene(55, num_points, 6);
+  const std::string &obs = obs_, &truth = truth_;
+  const std::string out = (dir_ / "result.json").string(), ev = (dir_ / "eval.json").string();
+  // The reference square +-3 declared as the measured quadrilateral it is: exact, in the world frame.
+  ASSERT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --metric " +
+                "--reference-geometry=-3,-3,3,-3,3,3,-3,3 --out " + out), 0) << Log();
+  const RefPlaneResult r = ReadRefPlaneResult(out);
+  EXPECT_EQ(r.frame_kind, FrameKind::kMetric);
+  int compared = 0;
+  for (const auto& [id, x] : s.points) {
+    if (id.rfind("p:", 0) != 0) continue;
+    ASSERT_TRUE(r.points.count(id)) << id;
+    EXPECT_LT((r.points.at(id) - x).norm(), 1e-6) << id;
+    ++compared;
+  }
+  EXPECT_EQ(compared, num_points);
+  // Declared as a 6 x 3 rectangle: the images contradict it, exit 2 naming the reference.
+  EXPECT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --metric " +
+                "--reference-geometry=-3,-1.5,3,-1.5,3,1.5,-3,1.5 --out " + out), 2) << Log();
+  EXPECT_NE(Log().find("reference 20:0,20:1,20:2,20:3"), std::string::npos) << Log();
+  // Vanishing points: the images of the world axes K R e_a per view, x as a point, y and z as line segments.
+  io::Json vp;
+  vp["format"] = "rigrecon.vanishing_points/1";
+  vp["views"] = io::Json::array();
+  for (size_t j = 0; j < s.views.size(); ++j) {
+    const Eigen::Matrix<double, 3, 4> P = s.cameras[j].P();
+    io::Json v;
+    v["camera"] = s.views[j].camera;
+    v["utime"] = s.views[j].utime;
+    v["x"] = io::VectorToJson(Eigen::Vector3d(P.col(0)));
+    for (const char* axis : {"y", "z"}) {
+      const Eigen::Vector3d dir = std::string(axis) == "y" ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+      io::Json segs = io::Json::array();
+      for (const Eigen::Vector3d& base : {Eigen::Vector3d(0, 0, 0.5), Eigen::Vector3d(1, -1, 1), Eigen::Vector3d(-1, 1, 1.5)}) {
+        const Eigen::Vector3d a = P * base.homogeneous(), b = P * (base + dir).homogeneous();
+        segs.push_back({io::VectorToJson(Eigen::Vector2d(a.head<2>() / a[2])), io::VectorToJson(Eigen::Vector2d(b.head<2>() / b[2]))});
+      }
+      v["lines"][axis] = segs;
+    }
+    vp["views"].push_back(v);
+  }
+  const std::string vpf = (dir_ / "vp.json").string();
+  io::WriteTextFile(vpf, vp.dump(1));
+  ASSERT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --vanishing-points " + vpf +
+                " --out " + out), 0) << Log();
+  EXPECT_EQ(ReadRefPlaneResult(out).frame_kind, FrameKind::kMetric);
+  ASSERT_EQ(Run(bin_ + "rigrecon-eval refplane --result " + out + " --truth " + truth + " --json " + ev +
+                " --max-rel 1e-6"), 0) << Log();
+  // A view missing from the file is an input error naming it.
+  vp["views"].erase(vp["views"].begin());
+  io::WriteTextFile(vpf, vp.dump(1));
+  EXPECT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --vanishing-points " + vpf +
+                " --out " + out), 2) << Log();
+  EXPECT_NE(Log().find("no vanishing points for view"), std::string::npos) << Log();
+}
+
+TEST_F(Binaries, BadVanishingPointsFileExitsTwoWithOneLineNamingIt) {
+  const Scene s = WriteRandomScene(56, 12, 3);
+  const std::string& obs = obs_;
+  const std::string out = (dir_ / "result.json").string(), vpf = (dir_ / "vp.json").string();
+  auto view = [&](size_t j) {
+    return "{\"camera\": \"" + s.views[j].camera + "\", \"utime\": " + std::to_string(s.views[j].utime);
+  };
+  const std::string seg = "[[0, 0], [10, 1]]";
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"{not json", "vp.json"},
+      {"{\"format\": \"rigrecon.observations/1\", \"views\": []}", "format"},
+      {"{\"format\": \"rigrecon.vanishing_points/1\", \"views\": [" + view(0) + ", \"x\": [1, 0, 0], \"y\": [0, 1, 0]}]}",
+       "no vanishing point \"z\""},
+      {"{\"format\": \"rigrecon.vanishing_points/1\", \"views\": [" + view(0) +
+           ", \"x\": [1, 0, 0], \"y\": [0, 1, 0], \"lines\": {\"z\": [" + seg + "]}}]}",
+       "need >= 2 line segments"},
+      {"{\"format\": \"rigrecon.vanishing_points/1\", \"views\": [" + view(0) +
+           ", \"x\": [1, 0, 0], \"y\": [0, 1, 0], \"lines\": {\"z\": [" + seg + ", [[5, 5], [5, 5]]]}}]}",
+       "equal end points"},
+      {"{\"format\": \"rigrecon.vanishing_points/1\", \"views\": [" + view(0) + ", \"x\": [0, 0, 0], \"y\": [0, 1, 0], \"z\": [0, 0, 1]}]}",
+       "not finite"},
+      {"{\"format\": \"rigrecon.vanishing_points/1\", \"views\": [" + view(0) + ", \"x\": [1, 0], \"y\": [0, 1, 0], \"z\": [0, 0, 1]}]}",
+       "vp.json"},
+      {"{\"format\": \"rigrecon.vanishing_points/1\", \"views\": [" + view(0) + ", \"x\": [1, 0, 0], \"y\": [0, 1, 0], \"z\": [0, 0, 1]}]}",
+       "no vanishing points for view (camera " + s.views[1].camera},
+  };
+  for (const auto& [text, expect] : bad) {
+    io::WriteTextFile(vpf, text);
+    EXPECT_EQ(Run(bin_ + "rigrecon-solve refplane --in " + obs + " --reference 20 --vanishing-points " + vpf +
+                  " --out " + out), 2) << text << "\n" << Log();
+    const std::string log = Log();
+    EXPECT_NE(log.find(expect), std::string::npos) << text << "\n" << log;
+    EXPECT_NE(log.find("vp.json"), std::string::npos) << "the line names the file: " << log;
+    EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+  }
 }
 
 TEST_F(Binaries, UnsolvableInputExitsOne) {

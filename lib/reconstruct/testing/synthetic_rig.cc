@@ -76,11 +76,13 @@ SyntheticRig::SyntheticRig(SceneOptions options) : options_(std::move(options)) 
 
 double SyntheticRig::Angle(int64_t rig_utime) const {
   const double s = static_cast<double>(rig_utime - Origin()) * 1e-6;
+  if (options_.straight_line) return 0.4;
   return 0.9 * std::sin(0.8 * s) + 0.3 * s;
 }
 
 Eigen::Vector2d SyntheticRig::Translation(int64_t rig_utime) const {
   const double s = static_cast<double>(rig_utime - Origin()) * 1e-6;
+  if (options_.straight_line) return {-0.3 + 0.06 * s, 0.1 - 0.03 * s};
   return {0.35 * std::sin(1.1 * s + 0.3), 0.25 * std::sin(1.7 * s)};
 }
 
@@ -123,6 +125,7 @@ void SyntheticRig::Generate() {
       if (options_.drop_probability > 0 && uni(rng) < options_.drop_probability) continue;
       tag_frame_t f{};
       f.utime = rig_utime + options_.clock_offset_us[static_cast<std::size_t>(k)];
+      for (const ClockStep& c : options_.clock_steps) f.utime += (c.camera == k && s >= c.at_s) ? c.step_us : 0;
       f.seq = my_seq;
       f.camera_id = CameraId(k);
       f.width = options_.width;
@@ -195,6 +198,9 @@ config::RigConfig SyntheticRig::Config(int window, int step, bool configure_offs
   c.reconstruct.keyframe_history = std::max(window, 300);
   c.reconstruct.refine = true;
   c.reconstruct.max_buffer_frames = 64;
+  // Told the true offsets, the live estimation (on by default) could only confirm them: off, to keep the tests
+  // that are not about it fast (lib/reconstruct/clock_*_test.cc turn it on where they need it).
+  c.reconstruct.clock.estimate = !configure_offsets;
   return c;
 }
 

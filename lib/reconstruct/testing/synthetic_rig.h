@@ -30,6 +30,12 @@ struct Outage {
   double from_s = 0, to_s = 0;  // s since the start: no frames; afterwards the daemon restarts with seq 0
 };
 
+struct ClockStep {
+  int camera = 0;
+  double at_s = 0;     // s since the start: from this exposure on, the camera's stamps are `step_us` later
+  int64_t step_us = 0; // (its host clock stepped; seq continues)
+};
+
 struct SceneOptions {
   int num_cameras = 4;
   double fps = 30;
@@ -42,9 +48,12 @@ struct SceneOptions {
   double noise_px = 0;                           // Gaussian pixel noise (sigma)
   double drop_probability = 0;                   // per frame, seq still advances (a gap)
   std::vector<Outage> outages;
+  std::vector<ClockStep> clock_steps;
   int64_t transport_delay_us = 5000;             // exposure -> arrival (log event time)
   uint32_t seed = 1;
   int width = 640, height = 480;
+  bool straight_line = false;                    // constant-speed straight line without rotation instead of the
+                                                 // swinging motion (clock offsets unobservable, docs/math.md §D.2)
 };
 
 struct LogEvent {
@@ -57,7 +66,8 @@ class SyntheticRig {
  public:
   explicit SyntheticRig(SceneOptions options);
 
-  // A rig configuration for this scene (window F, step S; the clock offsets are configured only if asked).
+  // A rig configuration for this scene (window F, step S; the clock offsets are configured only if asked, and
+  // estimated live, reconstruct.clock.estimate, only if not).
   config::RigConfig Config(int window = 30, int step = 10, bool configure_offsets = true) const;
   // Every frame of every camera, in arrival order (exposure + transport delay).
   const std::vector<tag_frame_t>& frames() const { return frames_; }

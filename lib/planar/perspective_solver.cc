@@ -24,12 +24,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
-Eigen::Matrix3d RotZ(double a) {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  R.topLeftCorner<2, 2>() = PlanarRotation(a);
-  return R;
-}
-
 // Residual of one observation (docs/math.md §D.1), pixels:
 //   X = R(e3, alpha) s + (t, 0);  X_c = R0 Exp(dw) (X - C);  r = K distort(X_c[0:2] / X_c[2]) - u.
 // Parameter blocks: pose (alpha, t1, t2) of the frame, dw (3, rotation increment in rig coordinates, right of the
@@ -137,6 +131,7 @@ void PerspectivePlanarOptions::Check() const {
   if (start_iterations < 1) bad("start_iterations must be >= 1");
   if (!(function_tolerance > 0) || !(parameter_tolerance > 0)) bad("tolerances must be > 0");
   if (num_threads < 1) bad("num_threads must be >= 1");
+  if (!(max_time_ms >= 0.0) || !std::isfinite(max_time_ms)) bad("max_time_ms must be >= 0");
   if (!(min_rotation_rad >= 0.0) || !std::isfinite(min_rotation_rad)) bad("min_rotation_rad must be >= 0");
   if (!(min_free_translation >= 0.0 && min_free_translation < 1.0)) bad("min_free_translation must be in [0, 1)");
 }
@@ -159,7 +154,7 @@ Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& sol,
   const Eigen::Matrix3d R = c.T_camera_rig.topLeftCorner<3, 3>();
   const Eigen::Vector3d tc = c.T_camera_rig.topRightCorner<3, 1>();
   for (Eigen::Index f = 0; f < F; ++f) {
-    const Eigen::Matrix3d Rf = RotZ(sol.angle[f]);
+    const Eigen::Matrix3d Rf = RotationAboutZ(sol.angle[f]);
     for (Eigen::Index n = 0; n < c.points.cols(); ++n) {
       Eigen::Vector3d X = Rf * c.points.col(n);
       X.head<2>() += sol.t.col(f);
@@ -191,7 +186,7 @@ double CameraMinimumDepth(const PerspectivePlanarSolution& sol, std::size_t k) {
   const Eigen::RowVector3d r3 = c.T_camera_rig.block<1, 3>(2, 0);
   const double t3 = c.T_camera_rig(2, 3);
   for (Eigen::Index f = 0; f < sol.angle.size(); ++f) {
-    const Eigen::Matrix3d Rf = RotZ(sol.angle[f]);
+    const Eigen::Matrix3d Rf = RotationAboutZ(sol.angle[f]);
     for (Eigen::Index n = 0; n < c.points.cols(); ++n) {
       Eigen::Vector3d X = Rf * c.points.col(n);
       X.head<2>() += sol.t.col(f);
@@ -271,7 +266,7 @@ void ApplyPerspectiveGauge(double tag_size, PerspectivePlanarSolution* sol, doub
     Eigen::Vector2d v = R.row(2).head<2>().transpose();
     if (v.norm() < 1e-6) v = R.row(0).head<2>().transpose();
     const double psi = -std::atan2(v.y(), v.x());
-    const Eigen::Matrix3d Rz = RotZ(psi);
+    const Eigen::Matrix3d Rz = RotationAboutZ(psi);
     for (Eigen::Index f = 0; f < F; ++f) sol->t.col(f) = PlanarRotation(psi) * sol->t.col(f);
     for (auto& c : sol->cameras) {
       c.points = Rz * c.points;
@@ -414,6 +409,7 @@ bool Adjust(const PerspectivePlanarProblem& problem, const PerspectivePlanarOpti
   so.parameter_tolerance = options.parameter_tolerance;
   so.gradient_tolerance = 1e-16;
   so.num_threads = options.num_threads;
+  if (options.max_time_ms > 0.0) so.max_solver_time_in_seconds = 1e-3 * options.max_time_ms;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary cs;
@@ -479,7 +475,7 @@ PerspectivePlanarSolution AffineToPerspective(const PlanarMotionSolution& aff, b
     Eigen::Vector3d X0 = Eigen::Vector3d::Zero();
     for (Eigen::Index f = 0; f < out.angle.size(); ++f) {
       Eigen::Vector3d tf(out.t(0, f), out.t(1, f), 0.0);
-      X0 += (RotZ(out.angle[f]) * pc.points).rowwise().mean() + tf;
+      X0 += (RotationAboutZ(out.angle[f]) * pc.points).rowwise().mean() + tf;
     }
     X0 /= static_cast<double>(std::max<Eigen::Index>(out.angle.size(), 1));
     const Eigen::Vector2d b = c.P.col(3);
@@ -503,6 +499,46 @@ bool Fail(PerspectivePlanarSummary* s, PlanarMotionStatus status, const std::str
 }
 
 }  // namespace
+
+bool JudgePerspectiveMotion(const PerspectivePlanarSolution& solution, const PerspectivePlanarOptions& options,
+                            PlanarMotionStatus* status, std::string* message) {
+  const Eigen::Index F = solution.angle.size();
+  *status = PlanarMotionStatus::kOk;
+  message->clear();
+  double spread = 0.0;
+  for (Eigen::Index f = 0; f < F; ++f) spread = std::max(spread, std::abs(solution.angle[f]));
+  if (spread < options.min_rotation_rad) {
+    std::ostringstream os;
+    os << "the object does not rotate (largest angle from frame 0: " << spread * 180.0 / M_PI
+       << " deg in the perspective estimate); rotation and the cameras' relative placement are unobservable";
+    *status = PlanarMotionStatus::kNoRotation;
+    *message = os.str();
+    return false;
+  }
+  // t_f = c - R(alpha_f) s0 for a fixed rig point c of object point s0: linear LS in (c, s0).
+  Eigen::MatrixXd A(2 * F, 4);
+  Eigen::VectorXd b(2 * F);
+  for (Eigen::Index f = 0; f < F; ++f) {
+    A.block<2, 2>(2 * f, 0).setIdentity();
+    A.block<2, 2>(2 * f, 2) = -PlanarRotation(solution.angle[f]);
+    b.segment<2>(2 * f) = solution.t.col(f);
+  }
+  const Eigen::VectorXd x = A.colPivHouseholderQr().solve(b);
+  const double res = (A * x - b).norm();
+  const Eigen::Vector2d tm = solution.t.rowwise().mean();
+  const double spread_t = (solution.t.colwise() - tm).norm();
+  if (!(res > options.min_free_translation * spread_t) || spread_t == 0.0) {
+    std::ostringstream os;
+    os << "the translation is a function of the angle (rotation about a fixed point: turntable or driving on a "
+          "circle; residual "
+       << res / std::max(spread_t, 1e-300) << " of the spread in the perspective estimate): each camera's "
+       << "placement about that point is unobservable";
+    *status = PlanarMotionStatus::kRotationWithoutFreeTranslation;
+    *message = os.str();
+    return false;
+  }
+  return true;
+}
 
 bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const PerspectivePlanarOptions& options,
                                   PerspectivePlanarSolution* solution, PerspectivePlanarSummary* summary) {
@@ -683,35 +719,11 @@ bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const
     return finish(Fail(summary, PlanarMotionStatus::kNumericalFailure, "non-finite result or a point behind a camera"));
 
   // 5. Degeneracy judged on the perspective estimate.
-  double spread = 0.0;
-  for (Eigen::Index f = 0; f < F; ++f) spread = std::max(spread, std::abs(best_solution.angle[f]));
-  if (spread < options.min_rotation_rad) {
-    std::ostringstream os;
-    os << "the object does not rotate (largest angle from frame 0: " << spread * 180.0 / M_PI
-       << " deg in the perspective estimate); rotation and the cameras' relative placement are unobservable";
-    return finish(Fail(summary, PlanarMotionStatus::kNoRotation, os.str()));
-  }
   {
-    // t_f = c - R(alpha_f) s0 for a fixed rig point c of object point s0: linear LS in (c, s0).
-    Eigen::MatrixXd A(2 * F, 4);
-    Eigen::VectorXd b(2 * F);
-    for (Eigen::Index f = 0; f < F; ++f) {
-      A.block<2, 2>(2 * f, 0).setIdentity();
-      A.block<2, 2>(2 * f, 2) = -PlanarRotation(best_solution.angle[f]);
-      b.segment<2>(2 * f) = best_solution.t.col(f);
-    }
-    const Eigen::VectorXd x = A.colPivHouseholderQr().solve(b);
-    const double res = (A * x - b).norm();
-    const Eigen::Vector2d tm = best_solution.t.rowwise().mean();
-    const double spread_t = (best_solution.t.colwise() - tm).norm();
-    if (!(res > options.min_free_translation * spread_t) || spread_t == 0.0) {
-      std::ostringstream os;
-      os << "the translation is a function of the angle (rotation about a fixed point: turntable or driving on a "
-            "circle; residual "
-         << res / std::max(spread_t, 1e-300) << " of the spread in the perspective estimate): each camera's "
-         << "placement about that point is unobservable";
-      return finish(Fail(summary, PlanarMotionStatus::kRotationWithoutFreeTranslation, os.str()));
-    }
+    PlanarMotionStatus status = PlanarMotionStatus::kOk;
+    std::string message;
+    if (!JudgePerspectiveMotion(best_solution, options, &status, &message))
+      return finish(Fail(summary, status, message));
   }
 
   if (K >= 2) summary->ambiguities.push_back({PlanarAmbiguity::kAxisTranslationPerCamera, ""});

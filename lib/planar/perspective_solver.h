@@ -59,6 +59,7 @@ struct PerspectivePlanarOptions {
   double function_tolerance = 1e-12;   // > 0
   double parameter_tolerance = 1e-12;  // > 0
   int num_threads = 1;                 // >= 1
+  double max_time_ms = 0.0;            // wall-clock limit of each Ceres solve, ms; 0 = none (live budget only)
   bool try_reflections = true;         // both global reflections of the affine start (docs/math.md §D.1)
 
   // Degeneracy on the perspective estimate (docs/math.md §D.1): the object does not rotate when every frame's
@@ -113,8 +114,8 @@ struct PerspectivePlanarSummary {
 bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const PerspectivePlanarOptions& options,
                                   PerspectivePlanarSolution* solution, PerspectivePlanarSummary* summary);
 
-// Bundle adjustment of `solution` (its layout must match the problem) with the gauge held explicitly, then the
-// output gauge. Used by the solver and, from the true parameters, by the tests (the ML reference). Returns
+// Bundle adjustment of `solution` (its layout must match the problem) with the gauge held explicitly; the output
+// gauge is not applied (ApplyPerspectiveGauge does that). Used by the solver and, from the true parameters, by the tests (the ML reference). Returns
 // false when Ceres fails or a point leaves the front of its camera. `rms_px` (optional): final RMS.
 struct PerspectiveRefineReport {
   bool success = false;
@@ -136,6 +137,12 @@ void ApplyPerspectiveGauge(double tag_size, PerspectivePlanarSolution* solution,
 Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& solution,
                                            const camera::CameraModel& intrinsics, int camera_index);
 double PerspectiveReprojectionRms(const PerspectivePlanarProblem& problem, const PerspectivePlanarSolution& solution);
+
+// Degeneracy judged on a perspective estimate in the output gauge (docs/math.md §D.3): kNoRotation when every
+// |alpha_f| < options.min_rotation_rad, kRotationWithoutFreeTranslation when t_f = c - R(alpha_f) s0 explains the
+// translations to within options.min_free_translation of their spread. True (status kOk) otherwise.
+bool JudgePerspectiveMotion(const PerspectivePlanarSolution& solution, const PerspectivePlanarOptions& options,
+                            PlanarMotionStatus* status, std::string* message);
 
 // Smallest depth X_c[2] of any point of any camera at any frame (> 0 for a valid solution).
 double MinimumDepth(const PerspectivePlanarSolution& solution);

@@ -6,6 +6,9 @@
 //   world frame   X' = (A_P x + d_P, sig eps_k z + beta_k)       A_P = R(phi) A_S
 //   motion        alpha' = phi + eps alpha,   t' = A_P t + d_P - R(alpha') d_S
 //   cameras       C' = C G3^-1, G3 = blkdiag(A_P, sig eps_k);  b' = b - C' (d_P, beta_k)
+//   perspective   (PlanarCameraSolution::perspective, docs/math.md §D.3; only eps = eps_k = 1, A_P = sig Rz)
+//                 T_camera_rig' = [R Rz^T, sig t - R Rz^T (d_P, beta_k)] (the optical frame scales with the rig;
+//                 images unchanged); a mirror gauge drops the perspective part (no perspective counterpart)
 // eps = -1 is the global mirror (sense of rotation), eps_k / beta_k the per-camera mirror through the plane and
 // shift along the axis.
 #pragma once
@@ -66,6 +69,11 @@ PlanarErrors EvaluatePlanarSolution(const PlanarMotionSolution& estimate, const 
 // the cameras' offsets b and the heights of the common points (weighted by rho, so both are in pixels); (3) the
 // object rotation psi and d_S by 2-D Procrustes of the common points. The per-camera mirror eps_k stays +1 (the
 // solver resolves the axis sign). Needs >= 1 common camera (by id) and >= 1 common point (camera id, point id).
+// When every common camera has its perspective part on both sides (docs/math.md §D.3), (1) and (2) use the camera
+// poses instead (the affine approximations depend on each window's depths): the yaw closest to
+// sum_k R_ref^T R_win, then sig and d_P from the planar camera centres, beta_k from their heights (eps = +1);
+// camera_rel_error is then the larger of each camera's rotation difference (rad) and its centre's distance
+// relative to the reference centre's distance from the rig origin.
 struct PlanarAlignment {
   bool ok = false;
   std::string message;          // why not ok

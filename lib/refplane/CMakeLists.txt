@@ -3,8 +3,8 @@
 rigrecon_add_library(refplane
   SOURCES refplane_solver.cc refplane_null_space.cc refplane_geometry.cc refplane_scene.cc refplane_alignment.cc
           refplane_result_io.cc refplane_names.cc refplane_refinement.cc refplane_calibration.cc refplane_reference.cc
-          refplane_vanishing_io.cc
-  DEPS rigrecon::common rigrecon::io Eigen3::Eigen
+          refplane_vanishing_io.cc refplane_weighting.cc
+  DEPS rigrecon::common rigrecon::camera rigrecon::io Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg SuiteSparse::CHOLMOD Ceres::ceres)
 # rigrecon::refplane_cli: the rigrecon-solve / rigrecon-eval subcommands (picked up by tools/solve, tools/eval).
 rigrecon_add_library(refplane_cli
@@ -17,3 +17,4 @@ rigrecon_add_test(refplane_tools_test SOURCES refplane_tools_test.cc DEPS rigrec
 rigrecon_add_test(refplane_status_test SOURCES refplane_status_test.cc DEPS rigrecon::refplane)
 rigrecon_add_test(refplane_reference_test SOURCES refplane_reference_test.cc DEPS rigrecon::refplane)
 rigrecon_add_test(refplane_solver_steps_test SOURCES refplane_solver_steps_test.cc DEPS rigrecon::refplane)
+rigrecon_add_test(refplane_weighting_test SOURCES refplane_weighting_test.cc DEPS rigrecon::refplane LABELS slow)

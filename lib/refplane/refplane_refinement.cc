@@ -1,5 +1,6 @@
 #include "refplane/refplane_refinement.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <set>
@@ -11,6 +12,7 @@
 
 #include "common/check.h"
 #include "refplane/refplane_geometry.h"
+#include "refplane/refplane_weighting.h"
 
 namespace rigrecon::refplane {
 
@@ -68,6 +70,56 @@ struct MetricResidual {
   }
 };
 
+// Raw-pixel residual through a lens (docs/math.md §B.13): Inner (with its observation 0) gives the undistorted
+// pixel x = K_lens xy; the residual is lens(xy) - uv, uv the observed raw pixel, so the adjustment is maximum
+// likelihood in the camera's pixels.
+template <typename Inner>
+struct ThroughLens {
+  Inner inner;
+  camera::CameraModel lens;
+  Eigen::Vector2d uv;
+  template <typename T>
+  bool Finish(const T* x, T* r) const {
+    const T xy[2] = {(x[0] - T(lens.K[2])) / T(lens.K[0]), (x[1] - T(lens.K[3])) / T(lens.K[1])};
+    T p[2];
+    camera::NormalisedToPixel(lens, xy, p);
+    r[0] = p[0] - T(uv.x());
+    r[1] = p[1] - T(uv.y());
+    return true;
+  }
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    T x[2];
+    return inner(a, b, x) && Finish(x, r);
+  }
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, T* r) const {
+    T x[2];
+    return inner(a, b, c, x) && Finish(x, r);
+  }
+};
+
+// The cost of one observation: in undistorted pixels, or through the view's lens when it has the raw pixel.
+template <typename Inner, int... Sizes>
+ceres::CostFunction* MakeCost(const Inner& inner, const View& in, const std::string& id) {
+  auto raw = in.distorted_points.find(id);
+  if (in.lens && raw != in.distorted_points.end()) {
+    Inner zero = inner;
+    zero.x = Eigen::Vector2d::Zero();
+    return new ceres::AutoDiffCostFunction<ThroughLens<Inner>, 2, Sizes...>(
+        new ThroughLens<Inner>{zero, *in.lens, raw->second});
+  }
+  return new ceres::AutoDiffCostFunction<Inner, 2, Sizes...>(new Inner(inner));
+}
+
+bool HasLens(const std::vector<View>& views) {
+  return std::any_of(views.begin(), views.end(), [](const View& v) { return v.lens.has_value(); });
+}
+
+// The objective's RMS (px): raw pixels when a view has a lens (§B.13), else ReprojectionRms.
+double ObjectiveRms(const RefPlaneResult& r, const std::vector<View>& views) {
+  return HasLens(views) ? RawPixelRms(r, views) : ReprojectionRms(r, views);
+}
 
 }  // namespace
 
@@ -147,7 +199,7 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
   }
   // From here on a Ceres failure or a worse RMS keeps the linear result: outcome kFailed / kWorse.
   s.outcome = result->refine_outcome = RefineOutcome::kFailed;
-  s.rms_before_px = ReprojectionRms(*result, views);
+  s.rms_before_px = ObjectiveRms(*result, views);  // raw pixels with a lens (§B.13)
   const bool metric = result->frame_kind == FrameKind::kMetric;
   const bool keep_basis = !metric && options.keep_basis;
   const std::set<std::string> refs(result->reference.begin(), result->reference.end());
@@ -189,17 +241,15 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
       if (it == xh.end()) continue;
       if (keep_basis) {
         if (refs.count(id)) continue;  // reproduced exactly by H_j
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<BasisResidual, 2, 3, 4>(new BasisResidual{x, result->views[j].H}), nullptr,
-            cc[j].data(), it->second.data());
+        problem.AddResidualBlock(MakeCost<BasisResidual, 3, 4>(BasisResidual{x, result->views[j].H}, in, id), nullptr,
+                                 cc[j].data(), it->second.data());
       } else if (metric) {
         if (it->second[3] == 0) continue;
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<MetricResidual, 2, 3, 3, 4>(new MetricResidual{x, kk[j]}), nullptr,
-            aa[j].data(), cc[j].data(), it->second.data());
+        problem.AddResidualBlock(MakeCost<MetricResidual, 3, 3, 4>(MetricResidual{x, kk[j]}, in, id), nullptr,
+                                 aa[j].data(), cc[j].data(), it->second.data());
       } else {
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ProjectiveResidual, 2, 12, 4>(new ProjectiveResidual{x}),
-                                 nullptr, pp[j].data(), it->second.data());
+        problem.AddResidualBlock(MakeCost<ProjectiveResidual, 12, 4>(ProjectiveResidual{x}, in, id), nullptr,
+                                 pp[j].data(), it->second.data());
       }
       ++residuals;
     }
@@ -275,10 +325,11 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
     }
   }
   out.refined = true;
-  out.rms_px_before_refine = s.rms_before_px;
+  out.rms_px_before_refine = ReprojectionRms(*result, views);
   out.rms_px = ReprojectionRms(out, views);
-  s.rms_after_px = out.rms_px;
-  s.rms_all_px = ReprojectionRms(out, views, /*include_reference=*/true);
+  s.rms_after_px = ObjectiveRms(out, views);
+  s.rms_all_px = HasLens(views) ? RawPixelRms(out, views, /*include_reference=*/true)
+                                : ReprojectionRms(out, views, /*include_reference=*/true);
   if (!(s.rms_after_px <= s.rms_before_px * (1 + 1e-9) + 1e-12) && !options.refine_reference_points) {
     s.message = "refinement did not lower the RMS (" + std::to_string(s.rms_before_px) + " -> " +
                 std::to_string(s.rms_after_px) + " px); linear result kept";

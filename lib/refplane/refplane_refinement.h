@@ -35,6 +35,8 @@ struct RefineSummary {
   RefineOutcome outcome = RefineOutcome::kNotRefinable;
   Status status_before = Status::kNumericalFailure;  // the linear status
   Status status_after = Status::kNumericalFailure;   // the result's status after the call
+  // The objective's RMS: raw (distorted) pixels when a view has a lens (View::lens, docs/math.md §B.13), whose
+  // observations are then fitted through the lens; otherwise the pixels of View::points.
   double rms_before_px = 0;
   double rms_after_px = 0;   // over the same observations as rms_before_px (non-reference in projective mode)
   double rms_all_px = 0;     // over all observations incl. the reference points

@@ -219,7 +219,8 @@ class Core {
               rows.row(r) = eig.eigenvectors().col(r + 1).transpose() / std::sqrt(std::max(eig.eigenvalues()[r + 1], 1e-300));
             rp.blocks.push_back({compact[o.point], j, (y3 < 0 ? -1.0 : 1.0) * rows * px});
           } else {
-            rp.blocks.push_back({compact[o.point], j, w * jac * pb_.views[j].H});
+            // o.W: the observation's whitening (docs/math.md §B.13; identity without a lens model).
+            rp.blocks.push_back({compact[o.point], j, w * o.W * jac * pb_.views[j].H});
           }
           if (opt_.reweight_depth_constraint) {
             const Eigen::Vector3d h3 = w * pb_.views[j].H.row(2).transpose();
@@ -468,6 +469,7 @@ PreparedViews PrepareViews(const std::vector<View>& views, const std::array<std:
       pv.H = *h;
     }
     pv.Hinv = pv.H.inverse();
+    pv.whitening = v.whitening;
     std::vector<std::pair<std::string, Eigen::Vector2d>> pts;
     for (const auto& [id, x] : v.points) {
       if (!options.metric && ref_set.count(id)) continue;
@@ -536,6 +538,7 @@ BuiltProblem BuildProblem(const PreparedViews& prepared, const RefPlaneOptions& 
         o.point = it->second;
         o.px = x;
         o.ray = (pv.Hinv * x.homogeneous()).normalized();
+        if (auto w = pv.whitening.find(id); w != pv.whitening.end()) o.W = w->second;
         kept.point_obs[o.point].emplace_back(static_cast<int>(kept.views.size()), static_cast<int>(pv.obs.size()));
         pv.obs.push_back(o);
       }

@@ -63,6 +63,7 @@
 
 #include <Eigen/Core>
 
+#include "camera/camera_model.h"
 #include "common/check.h"  // rigrecon::InputError (Options::Check)
 
 namespace rigrecon::refplane {
@@ -76,6 +77,14 @@ struct View {
   // camera optical directions). Both required for every view when RefPlaneOptions::metric is true.
   std::optional<Eigen::Matrix3d> K;
   std::optional<Eigen::Matrix3d> R_camera_world;
+  // Lens weighting (refplane_weighting.h, docs/math.md §B.13), all optional. whitening: point id -> W (2x2,
+  // W Sigma W^T = sigma_0^2 I for the covariance Sigma of that point's undistorted pixel) applied to the two
+  // re-weighted rows of S (Weighting::kReprojection); absent ids: I. lens: `points` are undistorted pixels
+  // K_lens xy of this model, and distorted_points the raw pixels, which the refinement (RefineRefPlane) then
+  // fits through the lens.
+  std::map<std::string, Eigen::Matrix2d> whitening;
+  std::optional<camera::CameraModel> lens;
+  std::map<std::string, Eigen::Vector2d> distorted_points;
 };
 
 enum class Status {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,7 @@ struct Obs {
   int point = 0;            // index into Problem::point_ids
   Eigen::Vector2d px;       // pixel
   Eigen::Vector3d ray;      // unit p' = H^-1 x (B.1); metric: the world direction R^T K^-1 x
+  Eigen::Matrix2d W = Eigen::Matrix2d::Identity();  // whitening of the re-weighted rows (View::whitening, §B.13)
 };
 
 struct PreparedView {
@@ -44,6 +46,7 @@ struct PreparedView {
   Eigen::Matrix3d H = Eigen::Matrix3d::Identity();     // pixels <- canonical basis (K R in metric mode)
   Eigen::Matrix3d Hinv = Eigen::Matrix3d::Identity();
   std::vector<Obs> obs;
+  std::map<std::string, Eigen::Matrix2d> whitening;    // View::whitening of the input view
 };
 
 // The data after validation and pruning: views with their homographies and the non-reference observations

@@ -18,6 +18,7 @@
 #include "refplane/refplane_refinement.h"
 #include "refplane/refplane_result_io.h"
 #include "refplane/refplane_vanishing_io.h"
+#include "refplane/refplane_weighting.h"
 
 namespace rigrecon::refplane {
 
@@ -37,6 +38,17 @@ int RunSolveCommand(const SolveCommandArgs& a) {
   const io::Observations obs = interop::LoadObservationsAnyFormat(a.in);  // observations, capture lines or a log
   const std::array<std::string, 4> reference = ParseReferenceIds(a.reference);
   std::vector<View> views = ViewsFromObservations(obs, a.metric && a.vanishing_points.empty());
+  // Cameras with a distortion model (docs/math.md §B.13): undistorted pixels of the same K, rows of S whitened
+  // by the propagated corner covariance, the refinement fitted in raw pixels. Pinhole cameras are unchanged.
+  if (const auto lenses = LensesFromObservations(obs); !lenses.empty()) {
+    LensWeightingOptions lw;
+    if (a.sigma > 0) lw.pixel_sigma = a.sigma;
+    LensWeightingSummary ls;
+    views = UndistortViews(views, lenses, lw, &ls);
+    std::fprintf(stderr, "lens: %zu camera(s) with distortion, %d of %d corners undistorted, max noise gain %.3g%s%s\n",
+                 lenses.size(), ls.num_undistorted, ls.num_observations, ls.max_noise_gain,
+                 ls.dropped.empty() ? "" : ", dropped e.g. ", ls.dropped.empty() ? "" : ls.dropped[0].c_str());
+  }
   RefPlaneOptions o;
   if (a.path == "dense") {
     o.path = SolverPath::kDense;

@@ -120,6 +120,15 @@ std::vector<View> UndistortViews(const std::vector<View>& views, const std::map<
   return out;
 }
 
+std::map<std::string, camera::CameraModel> LensesFromObservations(const io::Observations& obs) {
+  std::map<std::string, camera::CameraModel> out;
+  for (const io::CameraInfo& c : obs.cameras) {
+    const std::optional<camera::CameraModel> m = c.Model();
+    if (m && m->HasDistortion()) out[c.id] = *m;
+  }
+  return out;
+}
+
 double RawPixelRms(const RefPlaneResult& result, const std::vector<View>& views, bool include_reference) {
   double sum = 0;
   int cnt = 0;

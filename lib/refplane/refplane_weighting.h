@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "camera/camera_model.h"
+#include "io/observations.h"
 #include "refplane/refplane_solver.h"
 
 namespace rigrecon::refplane {
@@ -39,6 +40,10 @@ struct LensWeightingSummary {
 // listed); options must have passed Check().
 std::vector<View> UndistortViews(const std::vector<View>& views, const std::map<std::string, camera::CameraModel>& lenses,
                                  const LensWeightingOptions& options, LensWeightingSummary* summary = nullptr);
+
+// The lens models of the cameras in `obs` that carry a distortion model (and so a K): camera id -> model. Cameras
+// without distortion are left out (their pixels are already undistorted; UndistortViews passes them through).
+std::map<std::string, camera::CameraModel> LensesFromObservations(const io::Observations& obs);
 
 // RMS (px) of `result` against the raw pixels: for views with a lens, |lens(K_lens^-1 x_est) - uv| over
 // distorted_points; otherwise the undistorted residual. Non-reference observations unless include_reference

@@ -206,6 +206,18 @@ TEST(RefPlaneWeighting, WhiteningInvertsThePropagatedCovariance) {
   EXPECT_THROW(bad.Check(), InputError);
 }
 
+TEST(RefPlaneWeighting, LensesComeFromTheCamerasWithADistortionModel) {
+  io::Observations obs;
+  const camera::CameraModel fish = Fisheye();
+  obs.cameras.push_back({"fish", 1280, 800, Eigen::Vector4d(300, 300, 640, 400), fish.distortion});
+  obs.cameras.push_back({"pin", 640, 480, Eigen::Vector4d(500, 500, 320, 240), {}});
+  obs.cameras.push_back({"nok", 640, 480, std::nullopt, {}});
+  const auto lenses = LensesFromObservations(obs);
+  ASSERT_EQ(lenses.size(), 1u);
+  EXPECT_EQ(lenses.at("fish").distortion, fish.distortion);
+  EXPECT_EQ(lenses.at("fish").K, fish.K);
+}
+
 TEST(RefPlaneWeighting, NoiseFreeTagRigIsExactThroughTheLenses) {
   const TagRig rig = MakeTagRig(0.0, 7);
   const std::vector<View> u = UndistortViews(rig.raw, rig.lenses, LensWeightingOptions{});

@@ -9,6 +9,7 @@
 
 #include "common/check.h"
 #include "io/json_util.h"
+#include "planar/planar_result_io.h"
 #include "io/observations.h"
 
 namespace rigrecon::exporter {
@@ -40,74 +41,48 @@ void ImageSizesFromObservations(const std::string& path, ExportScene* s) {
   }
 }
 
-void LoadPlanar(const Json& j, const std::string& what, ExportScene* s) {
-  const std::string model = j.value("model", std::string("affine"));
-  if (model != "affine" && model != "perspective") throw InputError(what + ": model must be affine or perspective");
-  s->model = model;
-  const Eigen::Vector3d axis = j.contains("axis") ? Vec3(j["axis"], what + ": axis") : Eigen::Vector3d::UnitZ();
-  Eigen::Matrix<double, 3, 2> V;
-  V << 1, 0, 0, 1, 0, 0;
-  if (j.contains("plane_basis")) V = Matrix(j["plane_basis"], 3, 2, what + ": plane_basis");
+// A planar result, read by the one reader (planar::ParsePlanarResult, docs/formats.md).
+void LoadPlanar(const planar::PlanarResult& r, const std::string& what, ExportScene* s) {
+  const bool perspective = r.model == planar::PlanarCameraModel::kPerspective;
+  s->model = perspective ? "perspective" : "affine";
+  const planar::PlanarMotionSolution& sol = r.solution;
   // The first frame's pose places the object points in the rig frame (X_rig = R(axis, a0) s + V t0).
   Eigen::Matrix3d R0 = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t0 = Eigen::Vector3d::Zero();
-  if (j.contains("frames") && j["frames"].is_array() && !j["frames"].empty()) {
-    const Json& f = j["frames"][0];
-    R0 = AxisRotation(axis, f.value("angle", 0.0));
-    if (f.contains("t")) t0 = V * io::JsonToVector(f["t"], 2, what + ": frames[0].t");
+  if (sol.num_frames() > 0) {
+    R0 = AxisRotation(sol.axis, sol.angle[0]);
+    t0 = sol.plane_basis * sol.t.col(0);
   }
-  if (!j.contains("cameras") || !j["cameras"].is_array() || j["cameras"].empty()) throw InputError(what + ": no cameras");
-  for (const Json& cj : j["cameras"]) {
+  if (sol.cameras.empty()) throw InputError(what + ": no cameras");
+  for (const planar::PlanarCameraSolution& pc : sol.cameras) {
     ExportCamera c;
-    if (!cj.contains("id") || !cj["id"].is_string()) throw InputError(what + ": camera without an id");
-    c.id = cj["id"].get<std::string>();
-    const std::string cw = what + ": camera " + c.id;
-    if (cj.contains("image_size")) {
-      const Eigen::VectorXd sz = io::JsonToVector(cj["image_size"], 2, cw + " image_size");
-      c.model.image_size = {static_cast<int>(sz[0]), static_cast<int>(sz[1])};
-    }
-    if (model == "affine") {
-      c.affine = true;
-      if (!cj.contains("P")) throw InputError(cw + ": no P");
-      c.P_affine = Matrix(cj["P"], 2, 4, cw + " P");
-      c.rho = cj.value("rho", c.P_affine.row(0).leftCols<3>().norm());
+    c.id = pc.id;
+    if (perspective && pc.perspective) {
+      c.model = pc.perspective->intrinsics;
+      c.T_camera_rig = pc.perspective->T_camera_rig;
     } else {
-      if (!cj.contains("K") || !cj.contains("T_camera_rig")) throw InputError(cw + ": a perspective camera needs K and T_camera_rig");
-      const Eigen::VectorXd K = io::JsonToVector(cj["K"], 4, cw + " K");
-      c.model.K = {K[0], K[1], K[2], K[3]};
-      if (cj.contains("distortion") && !cj["distortion"].is_null()) {
-        const Json& d = cj["distortion"];
-        const std::string name = d.value("model", std::string("none"));
-        if (!camera::ParseDistortionModel(name, &c.model.distortion.model)) {
-          throw InputError(cw + ": unknown distortion model '" + name + "'");
-        }
-        for (const auto& v : d.value("coeffs", Json::array())) c.model.distortion.coeffs.push_back(v.get<double>());
-      }
-      c.T_camera_rig = Matrix(cj["T_camera_rig"], 4, 4, cw + " T_camera_rig");
-      const std::string bad = c.model.Validate();
-      if (!bad.empty()) throw InputError(cw + ": " + bad);
+      c.affine = true;
+      c.P_affine = pc.P;
+      c.rho = pc.rho > 0 ? pc.rho : pc.P.row(0).leftCols<3>().norm();
     }
     const int index = static_cast<int>(s->cameras.size());
-    if (cj.contains("points") && cj["points"].is_object()) {
-      for (const auto& [id, xyz] : cj["points"].items()) {
-        ExportPoint p;
-        p.id = id;
-        p.X_object = Vec3(xyz, cw + " point " + id);
-        p.X_rig = R0 * p.X_object + t0;
-        p.camera = index;
-        s->points.push_back(p);
-      }
+    for (std::size_t n = 0; n < pc.point_ids.size(); ++n) {
+      ExportPoint p;
+      p.id = pc.point_ids[n];
+      p.X_object = pc.points.col(static_cast<Eigen::Index>(n));
+      p.X_rig = R0 * p.X_object + t0;
+      p.camera = index;
+      s->points.push_back(p);
     }
     s->cameras.push_back(std::move(c));
     s->views.push_back({index, 0, s->cameras.back().T_camera_rig, s->cameras.back().id});
   }
-  const std::string units = j.value("units", std::string());
-  if (model == "affine") {
+  if (!perspective) {
     s->units = "unscaled (the affine planar solution is known up to scale, docs/math.md §A.9)";
     s->note = "affine cameras (scaled orthographic, Angst & Pollefeys): each camera is P (2x4, px <- rig frame), not a "
               "pinhole camera; its position along the viewing direction is not determined";
   } else {
-    s->units = units.empty() ? "unscaled (docs/math.md §A.9)" : units;
+    s->units = r.units.empty() || r.units == "arbitrary" ? "unscaled (docs/math.md §A.9)" : r.units;
     s->note = "perspective planar result: T_camera_rig maps rig-frame points into the camera's optical frame; each "
               "camera's translation along the motion axis is not observable";
   }
@@ -205,7 +180,7 @@ ExportScene LoadExportScene(const std::string& result_path, const std::string& o
   ExportScene s;
   s.source_format = j.value("format", std::string());
   if (s.source_format == "rigrecon.planar_result/1") {
-    LoadPlanar(j, result_path, &s);
+    LoadPlanar(planar::ParsePlanarResult(io::ReadTextFile(result_path), result_path), result_path, &s);
     ImageSizesFromObservations(observations_path, &s);
   } else if (s.source_format == "rigrecon.refplane_result/1") {
     LoadRefplane(j, result_path, observations_path, &s);

@@ -10,22 +10,13 @@
 #include "common/check.h"
 #include "io/json_util.h"
 #include "planar/planar_result_io.h"
+#include "refplane/refplane_result_io.h"
 #include "io/observations.h"
 
 namespace rigrecon::exporter {
 namespace {
 
 using Json = nlohmann::json;
-
-Eigen::MatrixXd Matrix(const Json& j, int rows, int cols, const std::string& what) {
-  if (!j.is_array() || static_cast<int>(j.size()) != rows) throw InputError(what + ": expected " + std::to_string(rows) + " rows");
-  Eigen::MatrixXd m(rows, cols);
-  for (int r = 0; r < rows; ++r) m.row(r) = io::JsonToVector(j[static_cast<std::size_t>(r)], cols, what).transpose();
-  if (!m.allFinite()) throw InputError(what + ": not finite");
-  return m;
-}
-
-Eigen::Vector3d Vec3(const Json& j, const std::string& what) { return io::JsonToVector(j, 3, what); }
 
 // R(axis, angle) of docs/math.md §A.0 (right-handed rotation about the unit axis).
 Eigen::Matrix3d AxisRotation(const Eigen::Vector3d& axis, double angle) {
@@ -88,53 +79,49 @@ void LoadPlanar(const planar::PlanarResult& r, const std::string& what, ExportSc
   }
 }
 
-void LoadRefplane(const Json& j, const std::string& what, const std::string& obs_path, ExportScene* s) {
-  const std::string kind = j.value("frame_kind", std::string("projective"));
-  s->model = kind == "metric" ? "metric" : "projective";
+// A reference-plane result, read by the one reader (refplane::ParseRefPlaneResult, docs/formats.md).
+void LoadRefplane(const refplane::RefPlaneResult& r, const std::string& what, const std::string& obs_path,
+                  ExportScene* s) {
+  const bool metric = r.frame_kind == refplane::FrameKind::kMetric;
+  s->model = metric ? "metric" : "projective";
   std::optional<io::Observations> obs;
   if (!obs_path.empty()) obs = io::ReadObservations(obs_path);
-  if (!j.contains("views") || !j["views"].is_array() || j["views"].empty()) throw InputError(what + ": no views");
+  if (r.views.empty()) throw InputError(what + ": no views");
   std::map<std::string, int> camera_index;
-  std::size_t vi = 0;
-  for (const Json& v : j["views"]) {
-    const std::string vw = what + ": views[" + std::to_string(vi++) + "]";
-    const std::string cam = v.value("camera", std::string());
-    if (cam.empty()) throw InputError(vw + ": no camera");
-    if (!v.contains("P")) throw InputError(vw + ": no P");
-    const Eigen::Matrix<double, 3, 4> P = Matrix(v["P"], 3, 4, vw + " P");
+  for (std::size_t vi = 0; vi < r.views.size(); ++vi) {
+    const refplane::ViewResult& v = r.views[vi];
+    const std::string vw = what + ": views[" + std::to_string(vi) + "]";
+    if (v.camera.empty()) throw InputError(vw + ": no camera");
     Eigen::Matrix3d K, R;
     Eigen::Vector3d t;
-    if (!DecomposeProjection(P, &K, &R, &t)) throw InputError(vw + ": P is singular");
+    if (!DecomposeProjection(v.P, &K, &R, &t)) throw InputError(vw + ": P is singular");
     Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
     T.topLeftCorner<3, 3>() = R;
     T.topRightCorner<3, 1>() = t;
-    auto it = camera_index.find(cam);
+    auto it = camera_index.find(v.camera);
     if (it == camera_index.end()) {
       ExportCamera c;
-      c.id = cam;
+      c.id = v.camera;
       c.model.K = {K(0, 0), K(1, 1), K(0, 2), K(1, 2)};
       c.T_camera_rig = T;
       if (obs) {
-        const io::CameraInfo* info = obs->FindCamera(cam);
+        const io::CameraInfo* info = obs->FindCamera(v.camera);
         if (info && info->width > 0) c.model.image_size = {info->width, info->height};
       }
-      it = camera_index.emplace(cam, static_cast<int>(s->cameras.size())).first;
+      it = camera_index.emplace(v.camera, static_cast<int>(s->cameras.size())).first;
       s->cameras.push_back(c);
     }
-    const int64_t utime = v.value("utime", int64_t{0});
-    s->views.push_back({it->second, utime, T, cam + "/" + std::to_string(utime)});
+    s->views.push_back({it->second, v.utime, T, v.camera + "/" + std::to_string(v.utime)});
   }
-  if (j.contains("points") && j["points"].is_object()) {
-    for (const auto& [id, xyz] : j["points"].items()) {
-      ExportPoint p;
-      p.id = id;
-      p.X_object = p.X_rig = Vec3(xyz, what + ": point " + id);
-      s->points.push_back(p);
-    }
+  for (const auto& [id, X] : r.points) {
+    ExportPoint p;
+    p.id = id;
+    p.X_object = p.X_rig = X;
+    s->points.push_back(p);
   }
-  s->units = kind == "metric" ? j.value("units", std::string("reference-square units (metric frame)"))
-                              : "projective (the reconstruction frame is known up to a 3-D homography)";
-  s->note = kind == "metric"
+  s->units = metric ? "reference-square units (metric frame)"
+                    : "projective (the reconstruction frame is known up to a 3-D homography)";
+  s->note = metric
                 ? "reference-plane result in a metric frame: K, R, t from P = K [R | t] per view"
                 : "reference-plane result in a PROJECTIVE frame: K, R, t come from an RQ decomposition of each view's P "
                   "and are what a Euclidean camera would need to produce P in that frame, not the true intrinsics "
@@ -183,7 +170,8 @@ ExportScene LoadExportScene(const std::string& result_path, const std::string& o
     LoadPlanar(planar::ParsePlanarResult(io::ReadTextFile(result_path), result_path), result_path, &s);
     ImageSizesFromObservations(observations_path, &s);
   } else if (s.source_format == "rigrecon.refplane_result/1") {
-    LoadRefplane(j, result_path, observations_path, &s);
+    LoadRefplane(refplane::ParseRefPlaneResult(io::ReadTextFile(result_path), result_path), result_path,
+                 observations_path, &s);
   } else {
     throw InputError(result_path + ": not a rigrecon result (format '" + s.source_format +
                      "'; expected rigrecon.planar_result/1 or rigrecon.refplane_result/1)");

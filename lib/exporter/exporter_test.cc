@@ -16,6 +16,7 @@
 #include "exporter/export_scene.h"
 #include "exporter/writers.h"
 #include "io/json_util.h"
+#include "refplane/refplane_result_io.h"
 
 namespace rigrecon::exporter {
 namespace {
@@ -264,13 +265,23 @@ TEST(Export, RefplaneViewsBecomeCamerasAndImages) {
   const std::string dir = Dir("refplane");
   Eigen::Matrix3d K;
   K << 700, 0, 330, 0, 710, 250, 0, 0, 1;
-  Json j = {{"format", "rigrecon.refplane_result/1"}, {"status", "OK"}, {"frame_kind", "metric"},
-            {"points", {{"5:0", {0.1, 0.2, 0.3}}}}};
+  // Written by the one writer of the format (refplane_result_io.h), read back through the one reader.
+  refplane::RefPlaneResult r;
+  r.status = refplane::Status::kOk;
+  r.frame_kind = refplane::FrameKind::kMetric;
+  r.reference = {"0:0", "0:1", "0:2", "0:3"};
+  r.points["5:0"] = Eigen::Vector3d(0.1, 0.2, 0.3);
   for (int v = 0; v < 4; ++v) {
     const Eigen::Matrix4d T = Pose(0.4 * (v % 2), Eigen::Vector3d(0, 0, 3 + v % 2));
-    j["views"].push_back({{"camera", "cam" + std::to_string(v % 2)}, {"utime", 1000 * v}, {"P", MatrixJson(2.0 * K * T.topRows<3>())}});
+    refplane::ViewResult view;
+    view.input_index = v;
+    view.camera = "cam" + std::to_string(v % 2);
+    view.utime = 1000 * v;
+    view.P = 2.0 * K * T.topRows<3>();
+    view.center = -T.topLeftCorner<3, 3>().transpose() * T.topRightCorner<3, 1>();
+    r.views.push_back(view);
   }
-  io::WriteTextFile(dir + "/r.json", j.dump());
+  refplane::WriteRefPlaneResult(r, dir + "/r.json");
   const ExportScene s = LoadExportScene(dir + "/r.json");
   EXPECT_EQ(s.model, "metric");
   EXPECT_EQ(s.cameras.size(), 2u);

@@ -139,6 +139,19 @@ def clock_offset_rows(out, result):
             "bounds": {"clock_offset_error_us_max": BOUNDS["clock_offset_error_us_max"]}}
 
 
+def camera_pose_row(ev, cam_rel):
+    """The cameras' error in the model the service solved in: pose (mm / deg) for perspective cameras, the
+    relative error of the 2x4 matrices for affine ones."""
+    if ev.get("model") == "perspective":
+        orient = ev.get("camera_orientation_max_deg", float("nan"))
+        if ev.get("units") == "m" and "camera_position_max_m" in ev:
+            pos = f"{1000 * ev['camera_position_max_m']:.1f} mm"
+        else:
+            pos = f"{ev.get('camera_position_rel_max', float('nan')):.4f} rel"
+        return ("worst camera position / orientation error", f"{pos} / {orient:.3f} deg", None)
+    return ("camera matrix error (relative)", f"{cam_rel:.4f}", None)
+
+
 def main():
     out, preset = sys.argv[1], (sys.argv[2] if len(sys.argv) > 2 else "default")
     global BOUNDS
@@ -174,7 +187,7 @@ def main():
         ("object rotation error (max over frames)", f"{ang_deg:.3f} deg", BOUNDS["angle_error_max_deg"]),
         ("trajectory error (RMS / spread)", f"{t_rel:.4f}", BOUNDS["trajectory_rel"]),
         ("object points error (RMS / spread)", f"{pts_rel:.4f}", None),
-        ("camera matrix error (relative)", f"{cam_rel:.4f}", None),
+        camera_pose_row(ev, cam_rel),
         ("reprojection RMS", f"{rms:.3f} px", BOUNDS["reprojection_rms_px"]),
         ("trajectory frames", f"{len(result.get('frames', []))}", None),
         ("latency exposure -> publish p50 / p99", f"{lat50:.1f} / {lat99:.1f} ms", None),

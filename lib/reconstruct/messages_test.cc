@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "reconstruct/result_json.h"
+
 namespace rigrecon::reconstruct {
 namespace {
 
@@ -134,6 +136,35 @@ TEST(Messages, Refplane) {
   EXPECT_EQ(m.singular_value_ratio, 2.5);
   EXPECT_EQ(m.solve_time_ms, 9);
   EXPECT_EQ(RefplaneMessage(r, 123, 4, true).solve_time_ms, 0);
+}
+
+// The final estimate (result_json.h): OK only when its trajectory reprojection RMS is finite and within the
+// merge bound; an absurd one (the table demo with unestimated clocks gave 5569 px) is NUMERICAL_FAILURE.
+TEST(Messages, RigEstimateIsOkOnlyWithinTheRmsBound) {
+  RigModel rig;
+  planar::PlanarCameraSolution c;
+  c.id = "cam0";
+  c.P << 400, 0, 0, 320, 0, 400, 0, 240;
+  c.rho = 400;
+  rig.cameras["cam0"] = c;
+  rig.windows_merged = 3;
+  std::vector<FramePose> poses(2);
+  poses[1].utime = 33'333;
+  RigEstimateInputs in;
+  in.rig = &rig;
+  in.trajectory = &poses;
+  in.max_rms_px = 5.0;
+  for (double rms : {0.4, 5.0}) {
+    in.trajectory_rms_px = rms;
+    EXPECT_TRUE(RigEstimateResult(in).ok()) << rms;
+  }
+  for (double rms : {5.01, 5568.9, std::nan("")}) {
+    in.trajectory_rms_px = rms;
+    const planar::PlanarResult r = RigEstimateResult(in);
+    EXPECT_EQ(r.status, planar::PlanarMotionStatus::kNumericalFailure) << rms;
+    EXPECT_NE(r.message.find("merge_max_rms_px"), std::string::npos) << r.message;
+    EXPECT_EQ(r.solution.cameras.size(), 1u);  // the content stays for inspection
+  }
 }
 
 TEST(Messages, Status) {

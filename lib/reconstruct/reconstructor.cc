@@ -470,6 +470,7 @@ planar::PlanarResult Reconstructor::RigEstimate() const {
   in.synced_frames = stats_.synced_frames;
   in.windows = stats_.windows;
   in.window_size = rig_cfg_.reconstruct.window;
+  in.max_rms_px = rig_cfg_.reconstruct.merge_max_rms_px;
   for (double ms : stats_.solve_ms) in.total_solve_ms += ms;
   planar::PlanarResult result = RigEstimateResult(in);
   AddClockOffsets(clocks_, &result);

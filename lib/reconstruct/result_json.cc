@@ -1,5 +1,8 @@
 #include "reconstruct/result_json.h"
 
+#include <cmath>
+#include <sstream>
+
 #include "common/check.h"
 #include "planar/planar_result_io.h"
 
@@ -42,6 +45,16 @@ planar::PlanarResult RigEstimateResult(const RigEstimateInputs& in) {
   }
   e.rms_px = in.trajectory_rms_px;
   e.solve_time_ms = in.total_solve_ms;
+  if (!std::isfinite(e.rms_px) || e.rms_px > in.max_rms_px) {
+    // Never an absurd answer reported as OK: the windows were merged one by one, but the whole trajectory
+    // through the accumulated cameras does not reproduce the observations.
+    e.status = planar::PlanarMotionStatus::kNumericalFailure;
+    std::ostringstream os;
+    os << "the accumulated estimate does not explain the observations: trajectory reprojection RMS " << e.rms_px
+       << " px > reconstruct.merge_max_rms_px " << in.max_rms_px
+       << " px (camera clocks neither configured nor estimated? see reconstruct_status_t clock_state); " << e.message;
+    e.message = os.str();
+  }
   return e;
 }
 

@@ -20,9 +20,12 @@ struct RigEstimateInputs {
   int64_t synced_frames = 0, windows = 0;
   int window_size = 0;
   double total_solve_ms = 0;                              // wall clock, every window
+  double max_rms_px = 5.0;  // reconstruct.merge_max_rms_px: the bound a window must meet to be merged
 };
-// Status OK with the rig's cameras and the trajectory (axis frame) when the rig estimate exists; otherwise the
-// last window's status, or NO_WINDOW.
+// Status OK with the rig's cameras and the trajectory (axis frame) when the rig estimate exists and its
+// trajectory reprojection RMS is finite and within max_rms_px; NUMERICAL_FAILURE (content kept, message saying
+// why) when the accumulated estimate does not explain the observations (e.g. camera clocks neither configured
+// nor estimated); otherwise the last window's status, or NO_WINDOW.
 planar::PlanarResult RigEstimateResult(const RigEstimateInputs& in);
 
 // rigrecon.planar_result/1 JSON text (planar_result_io.h) with a final newline; with `zero_times` the

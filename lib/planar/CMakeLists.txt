@@ -10,7 +10,9 @@ rigrecon_add_test(planar_solver_test SOURCES planar_solver_test.cc DEPS rigrecon
 rigrecon_add_test(planar_solver_steps_test SOURCES planar_solver_steps_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_pipeline_test SOURCES planar_pipeline_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_degenerate_test SOURCES planar_degenerate_test.cc DEPS rigrecon::planar)
-rigrecon_add_test(perspective_solver_test SOURCES perspective_solver_test.cc DEPS rigrecon::planar LABELS slow)
+# nosan: the accuracy sweep (many scenes, multi-start + Ceres) takes 145 s under ASan, the longest test of that
+# tree; the same code runs under ASan in perspective_pipeline_test and the perspective service test.
+rigrecon_add_test(perspective_solver_test SOURCES perspective_solver_test.cc DEPS rigrecon::planar LABELS slow nosan)
 rigrecon_add_test(perspective_pipeline_test SOURCES perspective_pipeline_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_refinement_test SOURCES planar_refinement_test.cc DEPS rigrecon::planar Ceres::ceres)
 

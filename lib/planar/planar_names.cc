@@ -59,4 +59,18 @@ std::vector<std::string> PlanarResult::AmbiguityStrings() const {
   return out;
 }
 
+const char* CameraModelName(PlanarCameraModel model) {
+  switch (model) {
+    case PlanarCameraModel::kAffine: return "affine";
+    case PlanarCameraModel::kPerspective: return "perspective";
+  }
+  return "unknown";
+}
+
+std::optional<PlanarCameraModel> CameraModelFromName(const std::string& name) {
+  for (PlanarCameraModel m : {PlanarCameraModel::kAffine, PlanarCameraModel::kPerspective})
+    if (name == CameraModelName(m)) return m;
+  return std::nullopt;
+}
+
 }  // namespace rigrecon::planar

@@ -35,20 +35,6 @@ PlanarResult FromClosedForm(const PlanarMotionSummary& summary) {
 
 }  // namespace
 
-const char* CameraModelName(PlanarCameraModel model) {
-  switch (model) {
-    case PlanarCameraModel::kAffine: return "affine";
-    case PlanarCameraModel::kPerspective: return "perspective";
-  }
-  return "unknown";
-}
-
-std::optional<PlanarCameraModel> CameraModelFromName(const std::string& name) {
-  for (PlanarCameraModel m : {PlanarCameraModel::kAffine, PlanarCameraModel::kPerspective})
-    if (name == CameraModelName(m)) return m;
-  return std::nullopt;
-}
-
 PlanarCameraModel ChooseCameraModel(const std::string& requested, const io::Observations& obs) {
   std::set<std::string> with_frames;
   for (const auto& f : obs.frames) with_frames.insert(f.camera);

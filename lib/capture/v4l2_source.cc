@@ -95,21 +95,22 @@ bool V4l2Source::Open(std::string* error) {
   if (Ioctl(VIDIOC_REQBUFS, &req) < 0) return fail(Errno("VIDIOC_REQBUFS"));
   if (req.count < 2) return fail("device granted only " + std::to_string(req.count) + " buffer(s)");
   buffers_.assign(req.count, Buffer{});
-  for (uint32_t i = 0; i < req.count; ++i) {
+  const auto mmap_buffer = [](uint32_t index) {
     v4l2_buffer buf{};
     buf.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     buf.memory = V4L2_MEMORY_MMAP;
-    buf.index = i;
+    buf.index = index;
+    return buf;
+  };
+  for (uint32_t i = 0; i < req.count; ++i) {
+    v4l2_buffer buf = mmap_buffer(i);
     if (Ioctl(VIDIOC_QUERYBUF, &buf) < 0) return fail(Errno("VIDIOC_QUERYBUF"));
     void* p = ::mmap(nullptr, buf.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_, buf.m.offset);
     if (p == MAP_FAILED) return fail(Errno("mmap"));
     buffers_[i] = {p, buf.length};
   }
   for (uint32_t i = 0; i < req.count; ++i) {
-    v4l2_buffer buf{};
-    buf.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    buf.memory = V4L2_MEMORY_MMAP;
-    buf.index = i;
+    v4l2_buffer buf = mmap_buffer(i);
     if (Ioctl(VIDIOC_QBUF, &buf) < 0) return fail(Errno("VIDIOC_QBUF"));
   }
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;

@@ -1,7 +1,11 @@
+#include <limits>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "common/check.h"
 #include "io/groundtruth.h"
+#include "io/json_util.h"
 #include "io/observations.h"
 
 namespace rigrecon::io {
@@ -59,6 +63,39 @@ TEST(GroundTruth, RoundTrip) {
   EXPECT_EQ(*back.reference_tag, 20);
   EXPECT_EQ(back.object_frames[0].t, Eigen::Vector2d(1, 2));
   EXPECT_EQ(back.object_points.at("0:0"), Eigen::Vector3d(0.1, 0.2, 0.3));
+}
+
+}  // namespace
+}  // namespace rigrecon::io
+
+namespace rigrecon::io {
+namespace {
+
+// DumpJson's 17-digit mode: nlohmann's layout exactly where there are no floats, every float read back to the
+// same double, and each written with 17 significant digits.
+TEST(DumpJson, SeventeenDigitsKeepsLayoutAndValues) {
+  Json j = {{"format", "x/1"}, {"n", 3}, {"neg", -7}, {"ok", true}, {"none", nullptr}, {"empty", Json::object()},
+            {"list", Json::array()}, {"nested", {{"a", {1, 2, {{"b", "c\xff"}}}}}}};
+  for (int indent : {-1, 0, 1, 2}) {
+    EXPECT_EQ(DumpJson(j, indent, JsonNumbers::kSeventeenDigits), DumpJson(j, indent)) << "indent " << indent;
+  }
+  const std::vector<double> values = {0.1, 1.0, -2.5e-300, 1e300, 123456789.0, 1.0 / 3.0, -0.0};
+  j["floats"] = values;
+  j["inf"] = std::numeric_limits<double>::infinity();
+  for (int indent : {-1, 1}) {
+    const std::string text = DumpJson(j, indent, JsonNumbers::kSeventeenDigits);
+    const Json back = Json::parse(text);
+    ASSERT_EQ(back["floats"].size(), values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      EXPECT_TRUE(back["floats"][i].is_number_float()) << text;
+      EXPECT_EQ(back["floats"][i].get<double>(), values[i]);
+    }
+    EXPECT_TRUE(back["inf"].is_null());
+    EXPECT_EQ(back["n"], 3);
+  }
+  const std::string compact = DumpJson(Json{{"x", 0.1}, {"y", 1.0}}, -1, JsonNumbers::kSeventeenDigits);
+  EXPECT_EQ(compact, "{\"x\":0.10000000000000001,\"y\":1.0}");
+  EXPECT_EQ(DumpJson(Json(1.0 / 3.0), -1, JsonNumbers::kSeventeenDigits), "0.33333333333333331");
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "io/json_util.h"
 
 #include <cmath>
+#include <cstdio>
+#include <string_view>
 #include <fstream>
 #include <sstream>
 
@@ -63,8 +65,74 @@ void CheckPixel(const Eigen::Vector2d& uv, int width, int height, const std::str
   }
 }
 
-std::string DumpJson(const Json& j, int indent) {
-  return j.dump(indent, ' ', false, Json::error_handler_t::replace);
+namespace {
+
+// nlohmann's layout (dump(indent)): compact when indent < 0, else one member or element per line.
+void WriteSeventeenDigits(const Json& j, int indent, int depth, std::string* out) {
+  const auto newline = [&](int level) {
+    if (indent < 0) return;
+    out->push_back('\n');
+    out->append(static_cast<std::size_t>(indent * level), ' ');
+  };
+  switch (j.type()) {
+    case Json::value_t::object: {
+      if (j.empty()) {
+        out->append("{}");
+        return;
+      }
+      out->push_back('{');
+      bool first = true;
+      for (auto it = j.begin(); it != j.end(); ++it) {
+        if (!first) out->push_back(',');
+        first = false;
+        newline(depth + 1);
+        out->append(Json(it.key()).dump(-1, ' ', false, Json::error_handler_t::replace));
+        out->append(indent < 0 ? ":" : ": ");
+        WriteSeventeenDigits(it.value(), indent, depth + 1, out);
+      }
+      newline(depth);
+      out->push_back('}');
+      return;
+    }
+    case Json::value_t::array: {
+      if (j.empty()) {
+        out->append("[]");
+        return;
+      }
+      out->push_back('[');
+      for (std::size_t i = 0; i < j.size(); ++i) {
+        if (i > 0) out->push_back(',');
+        newline(depth + 1);
+        WriteSeventeenDigits(j[i], indent, depth + 1, out);
+      }
+      newline(depth);
+      out->push_back(']');
+      return;
+    }
+    case Json::value_t::number_float: {
+      const double v = j.get<double>();
+      if (!std::isfinite(v)) {
+        out->append("null");
+        return;
+      }
+      char buf[40];
+      std::snprintf(buf, sizeof buf, "%.17g", v);
+      out->append(buf);
+      if (std::string_view(buf).find_first_of(".e") == std::string_view::npos) out->append(".0");
+      return;
+    }
+    default:
+      out->append(j.dump(-1, ' ', false, Json::error_handler_t::replace));
+  }
+}
+
+}  // namespace
+
+std::string DumpJson(const Json& j, int indent, JsonNumbers numbers) {
+  if (numbers == JsonNumbers::kShortest) return j.dump(indent, ' ', false, Json::error_handler_t::replace);
+  std::string out;
+  WriteSeventeenDigits(j, indent, 0, &out);
+  return out;
 }
 
 Eigen::VectorXd JsonToVector(const Json& j, int size, const std::string& what) {

@@ -19,9 +19,14 @@ using Json = nlohmann::json;
 std::string ReadTextFile(const std::string& path);   // throws InputError
 void WriteTextFile(const std::string& path, const std::string& text);  // throws InputError
 Json ParseJson(const std::string& text, const std::string& what);      // throws InputError
+// How DumpJson writes floating-point numbers: kShortest, the shortest text that reads back to the same double
+// (nlohmann's own); kSeventeenDigits, 17 significant digits (printf "%.17g", with ".0" kept on integral values
+// so they read back as floats) — what result files promise (docs/formats.md "Numbers"). Both are lossless.
+enum class JsonNumbers { kShortest, kSeventeenDigits };
 // The one way rigrecon writes JSON: like j.dump(indent), but a string that is not valid UTF-8 (a channel name
 // or file name from outside) has its bad bytes replaced by U+FFFD instead of throwing type_error.316.
-std::string DumpJson(const Json& j, int indent = -1);
+// Non-finite floats are written as null, as nlohmann does.
+std::string DumpJson(const Json& j, int indent = -1, JsonNumbers numbers = JsonNumbers::kShortest);
 
 // Fixed-size vector / matrix from a JSON array (matrix: array of rows), every element finite and at most
 // kMaxJsonMagnitude. Throws InputError naming `what`.

@@ -154,11 +154,8 @@ Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& sol,
   const Eigen::Matrix3d R = c.T_camera_rig.topLeftCorner<3, 3>();
   const Eigen::Vector3d tc = c.T_camera_rig.topRightCorner<3, 1>();
   for (Eigen::Index f = 0; f < F; ++f) {
-    const Eigen::Matrix3d Rf = RotationAboutZ(sol.angle[f]);
     for (Eigen::Index n = 0; n < c.points.cols(); ++n) {
-      Eigen::Vector3d X = Rf * c.points.col(n);
-      X.head<2>() += sol.t.col(f);
-      const Eigen::Vector3d Xc = R * X + tc;
+      const Eigen::Vector3d Xc = R * sol.ObjectToAxisFrame(f, c.points.col(n)) + tc;
       double uv[2];
       camera::ProjectToPixel(intr, Xc.data(), uv);
       W(f, 2 * n) = uv[0];
@@ -169,14 +166,12 @@ Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& sol,
 }
 
 double PerspectiveReprojectionRms(const PerspectivePlanarProblem& problem, const PerspectivePlanarSolution& sol) {
-  double sum = 0.0;
-  Eigen::Index count = 0;
+  PixelRms rms;
   for (std::size_t k = 0; k < problem.observations.cameras.size(); ++k) {
-    const Eigen::MatrixXd W = ReprojectPerspectiveCamera(sol, problem.intrinsics[k], static_cast<int>(k));
-    sum += (W - problem.observations.cameras[k].W).squaredNorm();
-    count += W.size() / 2;
+    rms.Add(ReprojectPerspectiveCamera(sol, problem.intrinsics[k], static_cast<int>(k)),
+            problem.observations.cameras[k].W);
   }
-  return count > 0 ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
+  return rms.Rms();
 }
 
 namespace {
@@ -186,11 +181,8 @@ double CameraMinimumDepth(const PerspectivePlanarSolution& sol, std::size_t k) {
   const Eigen::RowVector3d r3 = c.T_camera_rig.block<1, 3>(2, 0);
   const double t3 = c.T_camera_rig(2, 3);
   for (Eigen::Index f = 0; f < sol.angle.size(); ++f) {
-    const Eigen::Matrix3d Rf = RotationAboutZ(sol.angle[f]);
     for (Eigen::Index n = 0; n < c.points.cols(); ++n) {
-      Eigen::Vector3d X = Rf * c.points.col(n);
-      X.head<2>() += sol.t.col(f);
-      m = std::min(m, r3.dot(X) + t3);
+      m = std::min(m, r3.dot(sol.ObjectToAxisFrame(f, c.points.col(n))) + t3);
     }
   }
   return m;

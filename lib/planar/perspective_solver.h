@@ -79,12 +79,7 @@ struct PerspectiveCameraSolution {
   Eigen::Matrix3Xd points;                                     // 3 x N_k, object frame
 };
 
-struct PerspectivePlanarSolution {
-  std::vector<int64_t> utimes;  // F
-  Eigen::VectorXd angle;        // F, rad about axis, angle(0) = 0
-  Eigen::Matrix2Xd t;           // 2 x F, in plane_basis, t.col(0) = 0
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
-  Eigen::Matrix<double, 3, 2> plane_basis = (Eigen::Matrix<double, 3, 2>() << 1, 0, 0, 1, 0, 0).finished();
+struct PerspectivePlanarSolution : PlanarTrajectory {
   std::vector<PerspectiveCameraSolution> cameras;  // same order as the problem
   std::string units = "arbitrary";                 // "m" when scaled by the tag size
 };

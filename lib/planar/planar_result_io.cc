@@ -79,7 +79,7 @@ std::string PlanarResultToJson(const PlanarResult& r) {
   j["trig_conditioning"] = r.trig_conditioning;
   j["dropped_points"] = r.dropped_points;
   j["solve_time_ms"] = r.solve_time_ms;
-  return io::DumpJson(j, 1);
+  return io::DumpJson(j, 1, io::JsonNumbers::kSeventeenDigits);
 }
 
 namespace {

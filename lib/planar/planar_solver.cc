@@ -128,6 +128,20 @@ Eigen::Matrix3d RotationAboutZ(double angle) {
   return R;
 }
 
+Eigen::Vector3d PlanarTrajectory::ObjectToAxisFrame(Eigen::Index f, const Eigen::Vector3d& s) const {
+  Eigen::Vector3d X;
+  X.head<2>() = PlanarRotation(angle[f]) * s.head<2>() + t.col(f);
+  X[2] = s[2];
+  return X;
+}
+
+void PixelRms::Add(const Eigen::MatrixXd& predicted, const Eigen::MatrixXd& observed) {
+  sum_squared += (predicted - observed).squaredNorm();
+  count += observed.size() / 2;
+}
+
+double PixelRms::Rms() const { return count > 0 ? std::sqrt(sum_squared / static_cast<double>(count)) : 0.0; }
+
 Eigen::MatrixXd ReprojectCamera(const PlanarMotionSolution& solution, int camera_index) {
   const PlanarCameraSolution& cam = solution.cameras[static_cast<std::size_t>(camera_index)];
   const Eigen::Index F = solution.angle.size();
@@ -135,12 +149,8 @@ Eigen::MatrixXd ReprojectCamera(const PlanarMotionSolution& solution, int camera
   Eigen::MatrixXd out(F, 2 * N);
   const Eigen::Matrix<double, 2, 3> C = cam.P.leftCols<3>();
   for (Eigen::Index f = 0; f < F; ++f) {
-    const Eigen::Matrix2d R = PlanarRotation(solution.angle[f]);
     for (Eigen::Index n = 0; n < N; ++n) {
-      Eigen::Vector3d X;
-      X.head<2>() = R * cam.points.col(n).head<2>() + solution.t.col(f);
-      X[2] = cam.points(2, n);
-      const Eigen::Vector2d x = C * X + cam.P.col(3);
+      const Eigen::Vector2d x = C * solution.ObjectToAxisFrame(f, cam.points.col(n)) + cam.P.col(3);
       out(f, 2 * n) = x[0];
       out(f, 2 * n + 1) = x[1];
     }
@@ -149,13 +159,11 @@ Eigen::MatrixXd ReprojectCamera(const PlanarMotionSolution& solution, int camera
 }
 
 double ReprojectionRms(const PlanarMotionProblem& problem, const PlanarMotionSolution& solution) {
-  double sum = 0.0;
-  Eigen::Index count = 0;
+  PixelRms rms;
   for (std::size_t k = 0; k < problem.cameras.size(); ++k) {
-    sum += (ReprojectCamera(solution, static_cast<int>(k)) - problem.cameras[k].W).squaredNorm();
-    count += problem.cameras[k].W.size() / 2;
+    rms.Add(ReprojectCamera(solution, static_cast<int>(k)), problem.cameras[k].W);
   }
-  return count > 0 ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
+  return rms.Rms();
 }
 
 bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOptions& options,

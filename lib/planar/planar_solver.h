@@ -177,12 +177,20 @@ struct PlanarCameraSolution {
   void SetPoint(const std::string& id, const Eigen::Vector3d& s);
 };
 
-struct PlanarMotionSolution {
+// The object's motion on the plane, shared by both camera models' solutions (docs/math.md §A.0): at frame f an
+// object point s is at R(e3, angle_f) s + [t_f; 0] in the axis frame (plane_basis spans the plane, axis its normal).
+struct PlanarTrajectory {
   std::vector<int64_t> utimes;             // F
   Eigen::VectorXd angle;                   // F, rad about axis, angle(0) = 0
   Eigen::Matrix2Xd t;                      // 2 x F, in plane_basis, t.col(0) = 0
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
   Eigen::Matrix<double, 3, 2> plane_basis = (Eigen::Matrix<double, 3, 2>() << 1, 0, 0, 1, 0, 0).finished();
+
+  // Object point s (object frame) at frame f, in the axis frame: R(e3, angle_f) s + [t_f; 0].
+  Eigen::Vector3d ObjectToAxisFrame(Eigen::Index f, const Eigen::Vector3d& s) const;
+};
+
+struct PlanarMotionSolution : PlanarTrajectory {
   std::vector<PlanarCameraSolution> cameras;  // same order as the problem
 
   const PlanarCameraSolution* FindCamera(const std::string& id) const;  // nullptr when absent
@@ -236,6 +244,14 @@ bool SolvePlanarMotion(const PlanarMotionProblem& problem, const PlanarMotionOpt
 // Reprojection of the solution, in the problem's layout (F x 2 N_k per camera), and its RMS (paper §6).
 Eigen::MatrixXd ReprojectCamera(const PlanarMotionSolution& solution, int camera_index);
 double ReprojectionRms(const PlanarMotionProblem& problem, const PlanarMotionSolution& solution);
+
+// Sum of squared (u, v) residuals and their count, for the reprojection RMS of either camera model (paper §6).
+struct PixelRms {
+  double sum_squared = 0.0;
+  Eigen::Index count = 0;  // (u, v) pairs
+  void Add(const Eigen::MatrixXd& predicted, const Eigen::MatrixXd& observed);  // F x 2N each
+  double Rms() const;                                                          // 0 when empty
+};
 
 // R(e3, angle) restricted to the plane: [[c, -s], [s, c]].
 Eigen::Matrix2d PlanarRotation(double angle);

@@ -11,6 +11,7 @@
 
 #include "reconstruct/reconstructor.h"
 #include "reconstruct/service.h"
+#include "reconstruct/testing/oracle_run.h"
 #include "reconstruct/testing/synthetic_rig.h"
 
 namespace rigrecon::reconstruct {
@@ -20,27 +21,10 @@ using testing::OracleSolver;
 using testing::SceneOptions;
 using testing::SyntheticRig;
 
-struct Run {
-  MemorySink sink;
-  planar::PlanarResult estimate;
-  ReconstructorStats stats;
-};
+using Run = testing::OracleRun;
 
 std::unique_ptr<Run> RunPipeline(const SyntheticRig& rig, const config::RigConfig& cfg) {
-  std::vector<Event> events;
-  for (const auto& e : rig.Events()) events.push_back({e.timestamp, e.channel, e.data});
-  auto run = std::make_unique<Run>();
-  OracleSolver oracle(&rig);
-  int64_t now = 0;
-  bus::MessageRouter router;
-  ReconstructorOptions opt;
-  opt.deterministic = true;
-  Reconstructor rec(cfg, opt, &oracle, nullptr, &run->sink, [&now] { return now; });
-  rec.Attach(&router);
-  ReplayEvents(events, &router, &rec, &now);
-  run->estimate = rec.RigEstimate();
-  run->stats = rec.stats();
-  return run;
+  return testing::RunWithOracle(rig, cfg, testing::ToEvents(rig.Events()));
 }
 
 // Largest |offset error| (µs) over the cameras, relative to camera 0 as the truth is (the service keeps the

@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include "reconstruct/service.h"
+#include "reconstruct/testing/oracle_run.h"
 #include "reconstruct/testing/synthetic_rig.h"
 
 namespace rigrecon::reconstruct {
@@ -27,33 +28,13 @@ using testing::OracleSolver;
 using testing::SceneOptions;
 using testing::SyntheticRig;
 
-std::vector<Event> ToEvents(const std::vector<testing::LogEvent>& in) {
-  std::vector<Event> out;
-  for (const auto& e : in) out.push_back({e.timestamp, e.channel, e.data});
-  return out;
-}
-
-struct Run {
-  MemorySink sink;
-  planar::PlanarResult estimate;
-  ReconstructorStats stats;
-  std::vector<std::pair<std::string, int64_t>> rejects;
-};
+using testing::RunWithOracle;
+using testing::ToEvents;
+using Run = testing::OracleRun;
 
 std::unique_ptr<Run> RunPipeline(const SyntheticRig& rig, const config::RigConfig& cfg, const std::vector<Event>& events,
                                  ReconstructorOptions opt = {}) {
-  auto run = std::make_unique<Run>();
-  OracleSolver oracle(&rig);
-  int64_t now = 0;
-  bus::MessageRouter router;
-  opt.deterministic = true;
-  Reconstructor rec(cfg, opt, &oracle, nullptr, &run->sink, [&now] { return now; });
-  rec.Attach(&router);
-  ReplayEvents(events, &router, &rec, &now);
-  run->estimate = rec.RigEstimate();
-  run->stats = rec.stats();
-  run->rejects = router.counters().Snapshot(false);
-  return run;
+  return RunWithOracle(rig, cfg, events, opt);
 }
 
 RigModel TruthModel(const SyntheticRig& rig) { return testing::TruthRigModel(rig); }

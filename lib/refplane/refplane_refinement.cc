@@ -25,6 +25,14 @@ namespace {
 
 using Mat34 = Eigen::Matrix<double, 3, 4>;
 
+// r = y[0:2] / y[2] - x: the pixel residual of the homogeneous image point y against the observation x.
+template <typename T>
+bool ImageResidual(const T* y, const Eigen::Vector2d& x, T* r) {
+  r[0] = y[0] / y[2] - T(x.x());
+  r[1] = y[1] / y[2] - T(x.y());
+  return true;
+}
+
 // Pixel residual of a projective camera (row-major 3x4) and a homogeneous point.
 struct ProjectiveResidual {
   Eigen::Vector2d x;
@@ -32,9 +40,7 @@ struct ProjectiveResidual {
   bool operator()(const T* p, const T* X, T* r) const {
     T y[3];
     for (int k = 0; k < 3; ++k) y[k] = p[4 * k] * X[0] + p[4 * k + 1] * X[1] + p[4 * k + 2] * X[2] + p[4 * k + 3] * X[3];
-    r[0] = y[0] / y[2] - T(x.x());
-    r[1] = y[1] / y[2] - T(x.y());
-    return true;
+    return ImageResidual(y, x, r);
   }
 };
 
@@ -47,9 +53,7 @@ struct BasisResidual {
     const T d[3] = {X[0] - X[3] * q[0], X[1] - X[3] * q[1], X[2] - X[3] * q[2]};
     T y[3];
     for (int k = 0; k < 3; ++k) y[k] = T(H(k, 0)) * d[0] + T(H(k, 1)) * d[1] + T(H(k, 2)) * d[2];
-    r[0] = y[0] / y[2] - T(x.x());
-    r[1] = y[1] / y[2] - T(x.y());
-    return true;
+    return ImageResidual(y, x, r);
   }
 };
 
@@ -64,9 +68,7 @@ struct MetricResidual {
     ceres::AngleAxisRotatePoint(aa, d, y);
     T z[3];
     for (int k = 0; k < 3; ++k) z[k] = T(K(k, 0)) * y[0] + T(K(k, 1)) * y[1] + T(K(k, 2)) * y[2];
-    r[0] = z[0] / z[2] - T(x.x());
-    r[1] = z[1] / z[2] - T(x.y());
-    return true;
+    return ImageResidual(z, x, r);
   }
 };
 

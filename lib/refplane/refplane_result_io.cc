@@ -83,7 +83,7 @@ std::string RefPlaneResultToJson(const RefPlaneResult& r) {
                      {"near_plane", r.timings.near_plane_ms},
                      {"null_space", r.timings.null_space_ms},
                      {"conditioning", r.timings.conditioning_ms}};
-  return io::DumpJson(j, 1) + "\n";
+  return io::DumpJson(j, 1, io::JsonNumbers::kSeventeenDigits) + "\n";
 }
 
 void WriteRefPlaneResult(const RefPlaneResult& result, const std::string& path) {

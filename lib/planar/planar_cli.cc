@@ -2,10 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
-#include <tuple>
-#include <utility>
 #include <map>
 #include <memory>
+#include <string>
+#include <tuple>
+#include <utility>
 
 #include "common/check.h"
 #include "common/cli_main.h"
@@ -53,8 +54,19 @@ int RunSolveCommand(io::Observations obs, const std::string& out, bool refine, d
   }
   const PlanarProblemBuild build = BuildPlanarProblem(obs);
   if (!build.ok) throw InputError(build.message);
-  for (const auto& d : build.dropped_detail)
-    std::fprintf(stderr, "rigrecon-solve planar: dropped %s (missing from a frame)\n", d.c_str());
+  // One line per camera ("cam0/12:3" entries grouped by camera), not one per point.
+  std::map<std::string, std::string> dropped_by_camera;
+  std::map<std::string, int> dropped_count;
+  for (const auto& d : build.dropped_detail) {
+    const std::size_t slash = d.find('/');
+    const std::string camera = d.substr(0, slash);
+    dropped_by_camera[camera] += " " + (slash == std::string::npos ? d : d.substr(slash + 1));
+    ++dropped_count[camera];
+  }
+  for (const auto& [camera, ids] : dropped_by_camera) {
+    std::fprintf(stderr, "rigrecon-solve planar: %s: dropped %d point(s) missing from some frame:%s\n",
+                 camera.c_str(), dropped_count[camera], ids.c_str());
+  }
   PlanarPipelineOptions options;
   options.motion.pixel_noise_sigma = noise_sigma;
   options.motion.resolve_axis_sign = use_up;

@@ -57,7 +57,7 @@ void BM_Solve(benchmark::State& state) {
     benchmark::DoNotOptimize(r.rms_px);
   }
   if (r.views.empty()) state.SkipWithError(r.message.c_str());
-  state.counters["observations"] = r.num_observations;
+  state.counters["observations"] = r.num_observations_used;
   state.counters["rms_px"] = r.rms_px;
   state.counters["sv_ratio"] = r.singular_value_ratio;
   state.counters["predicted_error"] = r.predicted_error;

@@ -75,7 +75,7 @@ planar_motion_t PlanarMotionMessage(const planar::PlanarResult& e,
   return m;
 }
 
-refplane_t RefplaneMessage(const RefplaneEstimate& r, int64_t utime, int64_t seq, bool zero_times) {
+refplane_t RefplaneMessage(const refplane::RefPlaneResult& r, int64_t utime, int64_t seq, bool zero_times) {
   refplane_t msg{};
   msg.utime = utime;
   msg.seq = seq;

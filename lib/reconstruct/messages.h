@@ -33,7 +33,7 @@ planar_motion_t PlanarMotionMessage(const planar::PlanarResult& window,
                                     const PlanarMessageInfo& info);
 
 // refplane_t of one reference-plane solve; `zero_times` publishes the solve time as 0 (deterministic replay).
-refplane_t RefplaneMessage(const RefplaneEstimate& result, int64_t utime, int64_t seq, bool zero_times);
+refplane_t RefplaneMessage(const refplane::RefPlaneResult& result, int64_t utime, int64_t seq, bool zero_times);
 
 // Everything reconstruct_status_t reports, gathered by the Reconstructor.
 struct StatusReport {

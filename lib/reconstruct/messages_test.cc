@@ -105,7 +105,7 @@ TEST(Messages, PlanarMotion) {
 }
 
 TEST(Messages, Refplane) {
-  RefplaneEstimate r;
+  refplane::RefPlaneResult r;
   r.status = refplane::Status::kIllConditioned;
   r.points["10:0"] = Eigen::Vector3d(1, 2, 3);
   r.plane_points["10:2"] = Eigen::Vector3d(0, 1, 0);

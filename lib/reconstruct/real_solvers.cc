@@ -17,7 +17,7 @@ namespace rigrecon::reconstruct {
 namespace {
 
 // lib/planar's pipeline on the window's observations (observations -> problem in lib/planar too).
-class AngstPollefeysSolver : public PlanarSolver {
+class AngstPollefeysSolver : public PlanarWindowSolver {
  public:
   planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) override {
     const planar::PlanarProblemBuild build = planar::BuildPlanarProblem(obs);
@@ -28,11 +28,11 @@ class AngstPollefeysSolver : public PlanarSolver {
   }
 };
 
-class RotherCarlssonSolver : public RefplaneSolver {
+class RotherCarlssonSolver : public RefplaneWindowSolver {
  public:
   explicit RotherCarlssonSolver(const config::RealtimeSolverConfig& rt) : solver_(RealTimeOptions(rt)) {}
 
-  RefplaneEstimate Solve(const io::Observations& obs, const std::vector<std::string>& reference) override {
+  refplane::RefPlaneResult Solve(const io::Observations& obs, const std::vector<std::string>& reference) override {
     std::vector<refplane::View> views;
     for (const auto& f : obs.frames) {
       refplane::View v;

@@ -83,8 +83,8 @@ const config::RigConfig& Checked(const config::RigConfig& rig) {
 
 // ---- Construction and ingest --------------------------------------------------------------------------------
 
-Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions options, PlanarSolver* planar,
-                             RefplaneSolver* refplane, ResultSink* sink, std::function<int64_t()> clock)
+Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions options, PlanarWindowSolver* planar,
+                             RefplaneWindowSolver* refplane, ResultSink* sink, std::function<int64_t()> clock)
     : rig_cfg_(Checked(rig)),
       options_(options),
       merge_policy_(MakeMergePolicy(rig.reconstruct)),
@@ -237,7 +237,7 @@ struct Reconstructor::RefplaneJob {
   int reference_id = 0;
   int64_t utime = 0;  // µs, rig clock, newest synchronised frame
   double prepare_ms = 0;
-  RefplaneEstimate estimate;
+  refplane::RefPlaneResult estimate;
   double execute_ms = 0;
 };
 
@@ -365,7 +365,7 @@ std::shared_ptr<Reconstructor::RefplaneJob> Reconstructor::PrepareRefplane(const
 // Worker thread when async: touches only the job and the reference-plane solver.
 void Reconstructor::ExecuteRefplane(RefplaneJob* job) {
   const auto wall0 = std::chrono::steady_clock::now();
-  RefplaneEstimate& r = job->estimate;
+  refplane::RefPlaneResult& r = job->estimate;
   const io::Observations& obs = job->input.obs;
   if (obs.frames.size() < 2) {
     r.status = r.linear_status = refplane::Status::kTooFewViews;
@@ -378,7 +378,7 @@ void Reconstructor::ExecuteRefplane(RefplaneJob* job) {
 }
 
 void Reconstructor::CompleteRefplane(RefplaneJob* job) {
-  const RefplaneEstimate& r = job->estimate;
+  const refplane::RefPlaneResult& r = job->estimate;
   ++stats_.refplane_solves;
   if (r.ok()) ++stats_.refplane_ok;
   stats_.refplane_ms.push_back(job->prepare_ms + job->execute_ms);

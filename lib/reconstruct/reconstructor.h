@@ -5,7 +5,7 @@
 //   ingest   TAGS_<cam> through bus::MessageRouter (SafeDecode, TagFrameValidator: configured cameras only)
 //   sync     sync::FrameSynchronizer (clock offsets, interpolation within the tolerance, bounded buffers)
 //   window   SlidingWindow (sliding_window.h): history, step counter, keyframes (keyframes.h, docs/math.md §C.1)
-//   solve    PlanarObservations / RefplaneObservations (solver_inputs.h) -> PlanarSolver / RefplaneSolver
+//   solve    PlanarObservations / RefplaneObservations (solver_inputs.h) -> PlanarWindowSolver / RefplaneWindowSolver
 //            (solvers.h) on the SolveQueue (solve_queue.h: worker threads live, inline in replay); the
 //            reference-plane solve at most once per refplane_period_us
 //   merge    DecideMerge / ApplyMerge (merge_policy.h): every OK window aligned to the accumulated rig
@@ -98,8 +98,8 @@ class Reconstructor {
  public:
   // `refplane` may be null (then no reference-plane solves). `clock` gives now in µs. Sink and solvers must
   // outlive the Reconstructor. Throws InputError for a bad configuration (rig.Check()).
-  Reconstructor(const config::RigConfig& rig, ReconstructorOptions options, PlanarSolver* planar,
-                RefplaneSolver* refplane, ResultSink* sink, std::function<int64_t()> clock);
+  Reconstructor(const config::RigConfig& rig, ReconstructorOptions options, PlanarWindowSolver* planar,
+                RefplaneWindowSolver* refplane, ResultSink* sink, std::function<int64_t()> clock);
   ~Reconstructor();  // stops the workers (async)
 
   // Subscribes this reconstructor's TAGS_ handler (with the validator) on `router`; the router's reject
@@ -161,8 +161,8 @@ class Reconstructor {
   MergePolicy merge_policy_;
   CameraResidualGate camera_gate_;
   bool live_bus_ = false;  // Attach(bus::Bus*): the kernel's UDP drops are reported in the status
-  PlanarSolver* planar_;
-  RefplaneSolver* refplane_;
+  PlanarWindowSolver* planar_;
+  RefplaneWindowSolver* refplane_;
   ResultSink* sink_;
   std::function<int64_t()> clock_;
   bus::ChannelNames names_;

@@ -423,9 +423,9 @@ TEST(Reconstructor, AsyncSolvingGivesTheInlineResultsWhenNothingIsSuperseded) {
 }
 
 // A solver that holds every call until released (or 20 s pass, so a broken build fails instead of hanging).
-class BlockingSolver : public PlanarSolver {
+class BlockingSolver : public PlanarWindowSolver {
  public:
-  explicit BlockingSolver(PlanarSolver* inner) : inner_(inner) {}
+  explicit BlockingSolver(PlanarWindowSolver* inner) : inner_(inner) {}
   planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) override {
     std::unique_lock<std::mutex> lock(mu_);
     ++entered_;
@@ -449,7 +449,7 @@ class BlockingSolver : public PlanarSolver {
   }
 
  private:
-  PlanarSolver* inner_;
+  PlanarWindowSolver* inner_;
   std::mutex mu_;
   std::condition_variable cv_;
   int entered_ = 0;

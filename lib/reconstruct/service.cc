@@ -101,8 +101,8 @@ void ReplayEvents(const std::vector<Event>& events, bus::MessageRouter* router, 
   rec->Finish();
 }
 
-ReplaySummary RunReplay(const config::RigConfig& rig, const ReplayOptions& options, PlanarSolver* planar,
-                        RefplaneSolver* refplane, ReconstructorOptions ropt) {
+ReplaySummary RunReplay(const config::RigConfig& rig, const ReplayOptions& options, PlanarWindowSolver* planar,
+                        RefplaneWindowSolver* refplane, ReconstructorOptions ropt) {
   ReplaySummary summary;
   bus::LogReader in(options.log_path);  // throws InputError; bounded, resynchronises over damage
   int64_t now = 0;
@@ -135,7 +135,7 @@ ReplaySummary RunReplay(const config::RigConfig& rig, const ReplayOptions& optio
   return summary;
 }
 
-int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolver* planar, RefplaneSolver* refplane) {
+int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarWindowSolver* planar, RefplaneWindowSolver* refplane) {
   auto log = GetLogger("reconstruct");
   sigset_t mask;
   sigemptyset(&mask);

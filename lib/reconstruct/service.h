@@ -54,8 +54,8 @@ class LogSink : public ResultSink {
 
 // The solvers the service uses (real_solvers.cc: lib/planar and lib/refplane behind the solvers.h seam).
 struct SolverSet {
-  std::unique_ptr<PlanarSolver> planar;
-  std::unique_ptr<RefplaneSolver> refplane;  // null when the rig has no reference tag
+  std::unique_ptr<PlanarWindowSolver> planar;
+  std::unique_ptr<RefplaneWindowSolver> refplane;  // null when the rig has no reference tag
 };
 SolverSet MakeSolvers(const config::RigConfig& rig);
 
@@ -76,8 +76,8 @@ struct ReplaySummary {
 
 // Reads the whole log in-process; time = each event's logged timestamp (never the wall clock). Throws
 // InputError if the log cannot be read or an output cannot be written.
-ReplaySummary RunReplay(const config::RigConfig& rig, const ReplayOptions& options, PlanarSolver* planar,
-                        RefplaneSolver* refplane, ReconstructorOptions reconstructor_options = {});
+ReplaySummary RunReplay(const config::RigConfig& rig, const ReplayOptions& options, PlanarWindowSolver* planar,
+                        RefplaneWindowSolver* refplane, ReconstructorOptions reconstructor_options = {});
 
 // Replays already-read events through a reconstructor (tests). Event time drives the clock.
 struct Event {
@@ -95,6 +95,6 @@ struct LiveOptions {
 
 // Runs until SIGINT/SIGTERM (blocked and read through a signalfd) or until `*stop` becomes true; returns the
 // exit code. Throws InputError if LCM cannot start.
-int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarSolver* planar, RefplaneSolver* refplane);
+int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarWindowSolver* planar, RefplaneWindowSolver* refplane);
 
 }  // namespace rigrecon::reconstruct

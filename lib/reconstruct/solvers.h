@@ -19,25 +19,23 @@
 namespace rigrecon::reconstruct {
 
 // Planar: the pipeline of lib/planar for one window (planar::SolvePlanarWindow), in its own types.
-class PlanarSolver {
+class PlanarWindowSolver {
  public:
-  virtual ~PlanarSolver() = default;
+  virtual ~PlanarWindowSolver() = default;
   // `obs`: one frame per (window frame, camera), utime = the reference time. Points missing in some frame of
   // a camera are already removed. `options` must have passed Check(). Never throws for degenerate data:
   // returns a status (planar::PlanarResult::ok()).
   virtual planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) = 0;
 };
 
-// Reference-plane: lib/refplane's own result (one type, docs/architecture.md; the message builder in
-// messages.cc merges its plane points into the published points).
-using RefplaneEstimate = refplane::RefPlaneResult;
-
-class RefplaneSolver {
+// Reference-plane: lib/refplane's RefPlaneSolver for one window, returning lib/refplane's own result (one type,
+// docs/architecture.md; the message builder in messages.cc merges its plane points into the published points).
+class RefplaneWindowSolver {
  public:
-  virtual ~RefplaneSolver() = default;
+  virtual ~RefplaneWindowSolver() = default;
   // `obs`: one frame per view; `reference`: the 4 reference point ids. Never throws for degenerate data:
   // returns a status (refplane::RefPlaneResult::ok()).
-  virtual RefplaneEstimate Solve(const io::Observations& obs, const std::vector<std::string>& reference) = 0;
+  virtual refplane::RefPlaneResult Solve(const io::Observations& obs, const std::vector<std::string>& reference) = 0;
 };
 
 }  // namespace rigrecon::reconstruct

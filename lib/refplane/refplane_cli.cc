@@ -98,8 +98,8 @@ int RunSolveCommand(const SolveCommandArgs& a) {
   }
   WriteRefPlaneResult(r, a.out);
   std::printf("refplane: %s%s%s  views %d  points %d  observations %d  rms %.6g px  sv ratio %.4g  predicted error %.3g  %s path  %.2f ms\n",
-              r.status_name(), r.message.empty() ? "" : ": ", r.message.c_str(), r.num_views, r.num_points,
-              r.num_observations, r.rms_px, r.singular_value_ratio, r.predicted_error, SolverPathName(r.path_used),
+              r.status_name(), r.message.empty() ? "" : ": ", r.message.c_str(), r.num_views_used, r.num_points_used,
+              r.num_observations_used, r.rms_px, r.singular_value_ratio, r.predicted_error, SolverPathName(r.path_used),
               r.timings.total_ms);
   return r.ok() ? 0 : 1;
 }

@@ -78,7 +78,7 @@ TEST(RefPlaneStatus, MissingReferenceFailsOrDropsTheView) {
   const RefPlaneResult r = SolveRefPlane(s.views, s.reference);
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_EQ(r.dropped_views, std::vector<int>{2});
-  EXPECT_EQ(r.num_views, 4);
+  EXPECT_EQ(r.num_views_used, 4);
   EXPECT_LE(ProjectiveError(s, r), 1e-9);
   // Metric mode: a view without K or R is a missing reference too.
   RefPlaneOptions metric = fail;

@@ -37,8 +37,8 @@ std::string RefPlaneResult::BriefReport() const {
   out << "refplane " << FrameKindName(frame_kind) << ": " << status_name();
   if (refine_outcome != RefineOutcome::kNotRequested)
     out << " (linear " << StatusName(linear_status) << ", refinement " << RefineOutcomeName(refine_outcome) << ")";
-  out << ", views " << num_views << "/" << num_views_given << ", points " << num_points << "/" << num_points_given
-      << ", observations " << num_observations << ", rms " << rms_px << " px, predicted 3-D error " << predicted_error
+  out << ", views " << num_views_used << "/" << num_views_given << ", points " << num_points_used << "/" << num_points_given
+      << ", observations " << num_observations_used << ", rms " << rms_px << " px, predicted 3-D error " << predicted_error
       << " (sigma " << sigma_px << " px" << (sigma_configured ? ", configured" : ", from residuals") << "), "
       << timings.total_ms << " ms";
   return out.str();

@@ -65,7 +65,7 @@ std::string RefPlaneResultToJson(const RefPlaneResult& r) {
   j["visibility_dofs"] = r.visibility_dofs;
   j["path"] = SolverPathName(r.path_used);
   j["reweight_iterations"] = r.reweight_iterations;
-  j["inputs"] = {{"views", r.num_views}, {"points", r.num_points}, {"observations", r.num_observations},
+  j["inputs"] = {{"views", r.num_views_used}, {"points", r.num_points_used}, {"observations", r.num_observations_used},
                  {"views_given", r.num_views_given}, {"points_given", r.num_points_given}};
   j["linear_status"] = StatusName(r.linear_status);
   j["linear_message"] = r.linear_message;
@@ -149,11 +149,11 @@ RefPlaneResult ParseRefPlaneResult(const std::string& text, const std::string& w
     if (j.contains("jacobian_singular_values"))
       r.jacobian_singular_values = j["jacobian_singular_values"].get<std::vector<double>>();
     if (j.contains("inputs")) {
-      r.num_views = j["inputs"].value("views", 0);
-      r.num_points = j["inputs"].value("points", 0);
-      r.num_observations = j["inputs"].value("observations", 0);
-      r.num_views_given = j["inputs"].value("views_given", r.num_views);
-      r.num_points_given = j["inputs"].value("points_given", r.num_points);
+      r.num_views_used = j["inputs"].value("views", 0);
+      r.num_points_used = j["inputs"].value("points", 0);
+      r.num_observations_used = j["inputs"].value("observations", 0);
+      r.num_views_given = j["inputs"].value("views_given", r.num_views_used);
+      r.num_points_given = j["inputs"].value("points_given", r.num_points_used);
     }
   } catch (const Json::exception& e) {
     throw InputError(what + ": " + e.what());

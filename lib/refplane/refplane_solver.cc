@@ -765,14 +765,14 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
   const Problem& pb = built.problem;
   std::map<std::string, int> point_index;
   for (size_t i = 0; i < pb.point_ids.size(); ++i) point_index[pb.point_ids[i]] = static_cast<int>(i);
-  res.num_views = static_cast<int>(pb.views.size());
-  res.num_points = static_cast<int>(pb.point_ids.size());
-  res.num_observations = built.num_observations;
+  res.num_views_used = static_cast<int>(pb.views.size());
+  res.num_points_used = static_cast<int>(pb.point_ids.size());
+  res.num_observations_used = built.num_observations;
   if (!built.ok()) return finish(built.status, built.message);
 
   Core core(opt, sparse_.get(), pb);
   // 3. Visibility sufficiency (Sec 5).
-  res.visibility_dofs = 3 * (res.num_points + res.num_views) - 4;
+  res.visibility_dofs = 3 * (res.num_points_used + res.num_views_used) - 4;
   if (opt.check_visibility) {
     t0 = Clock::now();
     const auto [rank, dofs] = core.VisibilityRank();
@@ -787,7 +787,7 @@ RefPlaneResult RefPlaneSolver::Solve(const std::vector<View>& views, const std::
 
   // 4. Parallax ranking and exclusion of near-plane points (B.5).
   t0 = Clock::now();
-  const int n = res.num_points;
+  const int n = res.num_points_used;
   const std::vector<double> par = Parallax(pb, opt.parallax_max_views, opt.metric);
   const double maxpar = *std::max_element(par.begin(), par.end());
   std::vector<double> dis(n);

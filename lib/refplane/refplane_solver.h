@@ -298,8 +298,9 @@ struct RefPlaneResult {
   bool refined = false;                      // bundle adjustment applied (refplane_refinement.h)
   double rms_px_before_refine = 0;           // rms_px of the linear solution
 
-  int num_views = 0, num_points = 0, num_observations = 0;  // inputs used (observations: non-reference)
   int num_views_given = 0, num_points_given = 0;            // inputs passed to Solve() (points: distinct ids)
+  int num_views_used = 0, num_points_used = 0;              // inputs the result explains
+  int num_observations_used = 0;                            // non-reference observations in the result
   RefPlaneTimings timings;
 };
 

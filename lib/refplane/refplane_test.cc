@@ -76,8 +76,8 @@ TEST(RefPlane, NoiseFreeFullVisibilityIsExact) {
     const RefPlaneResult r = SolveRefPlane(scene.views, scene.reference);
     SCOPED_TRACE(seed);
     ExpectExact(scene, r);
-    EXPECT_EQ(r.num_points, so.num_points);
-    EXPECT_EQ(r.num_views, so.num_views);
+    EXPECT_EQ(r.num_points_used, so.num_points);
+    EXPECT_EQ(r.num_views_used, so.num_views);
     EXPECT_TRUE(r.excluded_points.empty());
   }
 }
@@ -126,7 +126,7 @@ TEST(RefPlane, BandVisibilityIsExactOnBothPaths) {
     const RefPlaneResult r = SolveRefPlane(scene.views, scene.reference);
     EXPECT_EQ(r.path_used, SolverPath::kSparse);
     ExpectExact(scene, r);
-    EXPECT_EQ(r.num_observations, 129 * 5);
+    EXPECT_EQ(r.num_observations_used, 129 * 5);
   }
   for (SolverPath path : {SolverPath::kDense, SolverPath::kSparse}) {
     RefPlaneOptions o;

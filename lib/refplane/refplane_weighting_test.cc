@@ -256,7 +256,7 @@ PathResult RunPath(uint64_t seed, double sigma) {
   RefPlaneResult lin_u = SolveRefPlane(uu, rig.reference, so);
   EXPECT_TRUE(IsRefinable(lin_w)) << lin_w.message;
   EXPECT_TRUE(IsRefinable(lin_u)) << lin_u.message;
-  out.views = lin_w.num_views;
+  out.views = lin_w.num_views_used;
   const auto ew = PointErrors(rig, lin_w, &out.lin_err_w);
   const auto eu = PointErrors(rig, lin_u, &out.lin_err_u);
   double sw = 0, su = 0;

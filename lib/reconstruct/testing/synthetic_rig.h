@@ -116,7 +116,7 @@ std::vector<LogEvent> ReadLog(const std::string& path);
 
 // Exact solution of each window in a random gauge (seeded by the window's first utime): what a perfect
 // planar solver could return. Status TOO_FEW_FRAMES (1) below 14 frames, like the real closed form needs.
-class OracleSolver : public PlanarSolver {
+class OracleSolver : public PlanarWindowSolver {
  public:
   explicit OracleSolver(const SyntheticRig* rig, bool random_gauge = true) : rig_(rig), random_gauge_(random_gauge) {}
   planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) override;

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+
+#include "refplane/refplane_metric_frame.h"
 
 namespace rigrecon::reconstruct {
 
@@ -109,6 +112,17 @@ refplane_t RefplaneMessage(const RefplaneEstimate& r, int64_t utime, int64_t seq
   msg.excluded_ids = r.excluded_points;
   msg.num_excluded = static_cast<int32_t>(msg.excluded_ids.size());
   msg.solve_time_ms = zero_times ? 0.0 : r.timings.total_ms;
+  // Appended fields (refplane_t.lcm): the metric frame's units and camera poses, the status before refinement.
+  msg.units = r.frame_kind == refplane::FrameKind::kMetric && !r.units.empty() ? r.units : "arbitrary";
+  for (const refplane::ViewResult& v : r.views) {
+    std::vector<double> T(16, 0.0);  // zeros: projective frame
+    if (const std::optional<Eigen::Matrix4d> pose = refplane::CameraPose(r, v))
+      for (int i = 0; i < 16; ++i) T[static_cast<std::size_t>(i)] = (*pose)(i / 4, i % 4);
+    msg.T_camera_world.push_back(std::move(T));
+  }
+  msg.linear_status_name = refplane::StatusName(r.linear_status);
+  msg.refine_outcome = refplane::RefineOutcomeName(r.refine_outcome);
+  msg.predicted_error = r.predicted_error;
   return msg;
 }
 

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include "reconstruct/result_json.h"
 
 namespace rigrecon::reconstruct {
@@ -136,6 +138,42 @@ TEST(Messages, Refplane) {
   EXPECT_EQ(m.singular_value_ratio, 2.5);
   EXPECT_EQ(m.solve_time_ms, 9);
   EXPECT_EQ(RefplaneMessage(r, 123, 4, true).solve_time_ms, 0);
+  // Appended fields: a projective frame has arbitrary units and all-zero poses.
+  EXPECT_EQ(m.units, "arbitrary");
+  ASSERT_EQ(m.T_camera_world.size(), 1u);
+  for (double x : m.T_camera_world[0]) EXPECT_EQ(x, 0.0);
+  EXPECT_EQ(m.linear_status_name, "NUMERICAL_FAILURE");  // RefPlaneResult's default
+  EXPECT_EQ(m.refine_outcome, "not_requested");
+}
+
+// A metric frame: units from the result, each view's pose T_camera_world (row-major) from P = K R [I | -C].
+TEST(Messages, RefplaneMetricPoses) {
+  RefplaneEstimate r;
+  r.status = refplane::Status::kOk;
+  r.linear_status = refplane::Status::kIllConditioned;
+  r.refine_outcome = refplane::RefineOutcome::kConverged;
+  r.predicted_error = 0.01;
+  r.frame_kind = refplane::FrameKind::kMetric;
+  r.units = "m";
+  Eigen::Matrix3d K;
+  K << 500, 0, 320, 0, 480, 240, 0, 0, 1;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, -1).normalized()).toRotationMatrix();
+  refplane::ViewResult v;
+  v.camera = "cam0";
+  v.center = Eigen::Vector3d(0.5, -1, 2);
+  v.P << K * R, -K * R * v.center;
+  r.views.push_back(v);
+  const refplane_t m = RefplaneMessage(r, 1, 2, true);
+  EXPECT_EQ(m.units, "m");
+  EXPECT_EQ(m.linear_status_name, "ILL_CONDITIONED");
+  EXPECT_EQ(m.refine_outcome, "converged");
+  EXPECT_EQ(m.predicted_error, 0.01);
+  ASSERT_EQ(m.T_camera_world.size(), 1u);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(m.T_camera_world[0][4 * i + j], R(i, j), 1e-12);
+    EXPECT_NEAR(m.T_camera_world[0][4 * i + 3], -(R * v.center)(i), 1e-12);
+  }
+  EXPECT_EQ(m.T_camera_world[0][15], 1.0);
 }
 
 // The final estimate (result_json.h): OK only when its trajectory reprojection RMS is finite and within the

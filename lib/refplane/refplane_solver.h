@@ -256,6 +256,9 @@ struct RefPlaneResult {
   std::string status_change;
 
   FrameKind frame_kind = FrameKind::kProjective;
+  // World units of a metric frame set by whoever fixed its scale (e.g. "m" from a tag size, refplane_metric_frame.h);
+  // empty: arbitrary (projective frames, or a metric gauge without a known size).
+  std::string units;
   std::array<std::string, 4> reference;
   // Off-plane points (W = 1 in the result frame).
   std::map<std::string, Eigen::Vector3d> points;

@@ -15,3 +15,8 @@ if(RIGRECON_BUILD_TESTS)
   rigrecon_add_test(reconstruct_perspective_service_test SOURCES perspective_service_test.cc
     DEPS rigrecon::reconstruct_testing rigrecon::reconstruct_solvers rigrecon::planar rigrecon::synth LABELS slow)
 endif()
+if(RIGRECON_BUILD_TESTS)
+  # The table rig's reference-plane solves through the service: metric from the rig YAML's intrinsics and tag size.
+  rigrecon_add_test(reconstruct_refplane_metric_service_test SOURCES refplane_metric_service_test.cc
+    DEPS rigrecon::reconstruct_testing rigrecon::reconstruct_solvers rigrecon::synth)
+endif()

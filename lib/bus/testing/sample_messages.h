@@ -147,6 +147,11 @@ inline refplane_t MakeRefPlane() {
   r.num_excluded = 1;
   r.excluded_ids = {"9:c"};
   r.solve_time_ms = 3;
+  r.units = "m";
+  r.T_camera_world.assign(2, std::vector<double>{1, 0, 0, 0.5, 0, 1, 0, -0.25, 0, 0, 1, 2, 0, 0, 0, 1});
+  r.linear_status_name = "ILL_CONDITIONED";
+  r.refine_outcome = "converged";
+  r.predicted_error = 0.02;
   return r;
 }
 

@@ -75,6 +75,18 @@ std::optional<Eigen::Matrix4d> CameraPose(const RefPlaneResult& r, const ViewRes
   return T;
 }
 
+Eigen::Matrix4d SquareTagFrame(const std::array<Eigen::Vector3d, 4>& c) {
+  const Eigen::Vector3d x = (c[1] - c[0]).normalized();
+  const Eigen::Vector3d y0 = c[0] - c[3];
+  const Eigen::Vector3d y = (y0 - y0.dot(x) * x).normalized();
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.block<3, 1>(0, 0) = x;
+  T.block<3, 1>(0, 1) = y;
+  T.block<3, 1>(0, 2) = x.cross(y);
+  T.block<3, 1>(0, 3) = (c[0] + c[1] + c[2] + c[3]) / 4;
+  return T;
+}
+
 Plausibility CheckPlausibility(const RefPlaneResult& r, const std::vector<View>& views,
                                const std::array<Eigen::Vector3d, 4>& w, const PlausibilityOptions& o) {
   Plausibility p;

@@ -27,6 +27,11 @@ bool RegaugeToReference(const std::array<Eigen::Vector3d, 4>& reference_world, R
 // singular or non-finite P.
 std::optional<Eigen::Matrix4d> CameraPose(const RefPlaneResult& result, const ViewResult& view);
 
+// T_world_reference (4x4) of a square tag from the world coordinates of its corners 0..3 (libapriltag order): the
+// frame a metric solve with SquareReference publishes (refplane_t.lcm) - origin the corners' centroid, x along
+// corner 0 -> 1, y along corner 3 -> 0 made orthogonal to x, z = x cross y. For scoring against a truth.
+Eigen::Matrix4d SquareTagFrame(const std::array<Eigen::Vector3d, 4>& corners_world);
+
 struct PlausibilityOptions {
   // Points and centres farther than this from the reference's centroid, in units of the reference's RMS radius
   // (half the side / sqrt(2) x 2 = side / sqrt(2) for a square: 1000 x a 15 cm tag = 106 m), are absurd.

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "refplane/refplane_metric_frame.h"
+#include "refplane/refplane_reference.h"
 #include "refplane/refplane_scene.h"
 
 namespace rigrecon::refplane {
@@ -81,6 +82,17 @@ TEST(RefPlaneMetricFrame, RegaugeRecoversTheReferenceFrameExactly) {
   RefPlaneResult collinear = r;
   for (int k = 0; k < 4; ++k) collinear.points[scene.reference[k]] = Eigen::Vector3d(k, 2.0 * k, 0);
   EXPECT_FALSE(RegaugeToReference(ReferenceOf(scene), &collinear));
+}
+
+TEST(RefPlaneMetricFrame, SquareTagFrameIsTheFrameOfSquareReference) {
+  // SquareReference's corners in a tag pose T: the frame recovered is T.
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.2, 1, -0.4).normalized()).toRotationMatrix();
+  T.topRightCorner<3, 1>() = Eigen::Vector3d(0.3, -2, 1.5);
+  const std::array<Eigen::Vector3d, 4> w = ReferenceWorldPoints(SquareReference(0.15));
+  std::array<Eigen::Vector3d, 4> c;
+  for (int k = 0; k < 4; ++k) c[k] = (T * w[k].homogeneous()).head<3>();
+  EXPECT_LT((SquareTagFrame(c) - T).norm(), 1e-12);
 }
 
 TEST(RefPlaneMetricFrame, ImplausibleAnswersAreNeverOk) {

@@ -21,6 +21,7 @@
 #include "reconstruct/service.h"
 #include "reconstruct/solver_inputs.h"
 #include "reconstruct/testing/observation_events.h"
+#include "refplane/refplane_metric_frame.h"
 #include "synth/rig_writer.h"
 #include "synth/scene.h"
 
@@ -29,20 +30,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The reference tag's plane frame (refplane_t.lcm: origin its centre, x from corner 0 to 1, y from corner 3 to 0,
-// z = x cross y) from the truth's corners: T_world_reference.
+// The reference tag's plane frame (refplane_t.lcm) from the truth's corners: T_world_reference.
 Eigen::Matrix4d ReferenceFrame(const io::GroundTruth& gt, int tag) {
-  Eigen::Vector3d c[4];
-  for (int k = 0; k < 4; ++k) c[k] = gt.world_points.at(std::to_string(tag) + ":" + std::to_string(k));
-  const Eigen::Vector3d x = (c[1] - c[0]).normalized();
-  const Eigen::Vector3d y0 = c[0] - c[3];
-  const Eigen::Vector3d y = (y0 - y0.dot(x) * x).normalized();
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.block<3, 1>(0, 0) = x;
-  T.block<3, 1>(0, 1) = y;
-  T.block<3, 1>(0, 2) = x.cross(y);
-  T.block<3, 1>(0, 3) = (c[0] + c[1] + c[2] + c[3]) / 4;
-  return T;
+  std::array<Eigen::Vector3d, 4> c;
+  for (int k = 0; k < 4; ++k) c[static_cast<std::size_t>(k)] = gt.world_points.at(std::to_string(tag) + ":" + std::to_string(k));
+  return refplane::SquareTagFrame(c);
 }
 
 // The planar solver is not under test here (perspective_service_test covers it): every window fails at once, and

@@ -86,11 +86,15 @@ class RotherCarlssonSolver : public RefplaneSolver {
       return r;
     }
     RefplaneEstimate r = metric_solver_.Solve(views, ref);
-    if (refplane::IsRefinable(r)) refplane::RefineRefPlane(views, &r, refine_);  // whatever the linear status
     const std::array<Eigen::Vector3d, 4> world = refplane::ReferenceWorldPoints(geometry_);
     if (r.frame_kind == refplane::FrameKind::kMetric && !r.points.empty()) {
+      // The reference tag's plane frame, then the refinement with its corners held on the known square (the ML
+      // estimate given the tag's geometry, §B.14), whatever the linear status.
       if (refplane::RegaugeToReference(world, &r)) {
         r.units = units_;
+        refplane::RefineOptions fixed = refine_;
+        if (refplane::SnapToReference(world, &r)) fixed.fixed_points.assign(ref.begin(), ref.end());
+        if (refplane::IsRefinable(r)) refplane::RefineRefPlane(views, &r, fixed);
       } else if (r.ok()) {
         r.status = refplane::Status::kDegenerateReference;
         r.message = "the reconstructed reference tag corners do not fix the metric frame";

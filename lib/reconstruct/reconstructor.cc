@@ -235,6 +235,7 @@ struct Reconstructor::PlanarJob {
 struct Reconstructor::RefplaneJob {
   RefplaneInput input;
   int reference_id = 0;
+  std::string note;   // appended to the published message (object points left out)
   int64_t utime = 0;  // µs, rig clock, newest synchronised frame
   double prepare_ms = 0;
   RefplaneEstimate estimate;
@@ -355,8 +356,18 @@ std::shared_ptr<Reconstructor::RefplaneJob> Reconstructor::PrepareRefplane(const
   const auto wall0 = std::chrono::steady_clock::now();
   auto job = std::make_shared<RefplaneJob>();
   job->reference_id = *rig_cfg_.tags.reference_id;
-  job->input = RefplaneObservations(window_.history(), keyframes, context_, job->reference_id,
-                                    rig_cfg_.reconstruct.refplane_max_object_frames);
+  // The object points of a keyframe are one static scene only when every camera saw them at the same instant,
+  // i.e. when the cameras' clock offsets are trusted: as configured (estimation disabled) or confirmed by the live
+  // estimate. Otherwise (still collecting, uncertain, a jump) the solve uses the static tags alone: offsets of
+  // +-40 ms made the table demo's world-tag corners 13 mm wrong instead of 1.6 mm (docs/math.md §B.14).
+  const std::string& clock_state = clocks_.state();
+  const bool clocks_trusted = clock_state == "disabled" || clock_state == "applied";
+  int object_frames = rig_cfg_.reconstruct.refplane_max_object_frames;
+  if (!clocks_trusted && object_frames > 0) {
+    object_frames = 0;
+    job->note = "object points left out: camera clock offsets not confirmed (clock_state " + clock_state + ")";
+  }
+  job->input = RefplaneObservations(window_.history(), keyframes, context_, job->reference_id, object_frames);
   job->utime = window_.newest().utime;
   job->prepare_ms = WallMs(wall0);
   return job;
@@ -383,7 +394,9 @@ void Reconstructor::CompleteRefplane(RefplaneJob* job) {
   if (r.ok()) ++stats_.refplane_ok;
   stats_.refplane_ms.push_back(job->prepare_ms + job->execute_ms);
   last_refplane_status_ = r.status_name();
-  sink_->OnRefplane(RefplaneMessage(r, job->utime, refplane_seq_++, options_.deterministic));
+  refplane_t msg = RefplaneMessage(r, job->utime, refplane_seq_++, options_.deterministic);
+  if (!job->note.empty()) msg.message += (msg.message.empty() ? "" : "; ") + job->note;
+  sink_->OnRefplane(msg);
 }
 
 // ---- Completions, status, end of input ------------------------------------------------------------------------

@@ -57,6 +57,14 @@ bool RegaugeToReference(const std::array<Eigen::Vector3d, 4>& w, RefPlaneResult*
   return true;
 }
 
+bool SnapToReference(const std::array<Eigen::Vector3d, 4>& w, RefPlaneResult* r) {
+  if (r->frame_kind != FrameKind::kMetric) return false;
+  for (const std::string& id : r->reference)
+    if (!r->points.count(id)) return false;
+  for (std::size_t k = 0; k < 4; ++k) r->points[r->reference[k]] = w[k];
+  return true;
+}
+
 std::optional<Eigen::Matrix4d> CameraPose(const RefPlaneResult& r, const ViewResult& v) {
   if (r.frame_kind != FrameKind::kMetric || !v.P.allFinite() || !v.center.allFinite()) return std::nullopt;
   Eigen::Matrix3d m = v.P.leftCols<3>();

@@ -21,6 +21,11 @@ namespace rigrecon::refplane {
 // reference point is missing or the four are degenerate (collinear or coincident).
 bool RegaugeToReference(const std::array<Eigen::Vector3d, 4>& reference_world, RefPlaneResult* result);
 
+// Puts the four reference points of a metric `result` exactly on `reference_world` (after RegaugeToReference they
+// are their least-squares fit): the start of a refinement that holds them there (RefineOptions::fixed_points).
+// False when the frame is not metric or a reference point is missing.
+bool SnapToReference(const std::array<Eigen::Vector3d, 4>& reference_world, RefPlaneResult* result);
+
 // T_camera_world (4x4: world points -> the camera's optical frame, x right, y down, z forward) of a view of a
 // metric result, from P ~ K R [I | -C] with K upper triangular and positive focal lengths: R's rows by
 // Gram-Schmidt from the bottom row of P's left 3x3 (sign: det > 0), t = -R C. nullopt for a projective frame or a

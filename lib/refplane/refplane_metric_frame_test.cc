@@ -3,6 +3,7 @@
 // implausible answers (non-finite, absurdly far, behind a camera) are never OK.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -11,6 +12,7 @@
 
 #include "refplane/refplane_metric_frame.h"
 #include "refplane/refplane_reference.h"
+#include "refplane/refplane_refinement.h"
 #include "refplane/refplane_scene.h"
 
 namespace rigrecon::refplane {
@@ -93,6 +95,38 @@ TEST(RefPlaneMetricFrame, SquareTagFrameIsTheFrameOfSquareReference) {
   std::array<Eigen::Vector3d, 4> c;
   for (int k = 0; k < 4; ++k) c[k] = (T * w[k].homogeneous()).head<3>();
   EXPECT_LT((SquareTagFrame(c) - T).norm(), 1e-12);
+}
+
+TEST(RefPlaneMetricFrame, RefinementHoldsTheSnappedReference) {
+  // A noisy metric solve put into the reference's frame, its corners snapped onto the known square and held there
+  // by the refinement: they stay exactly, the rest moves, and the RMS does not grow from the snapped start.
+  RandomSceneOptions o;
+  o.num_points = 15;
+  o.num_views = 6;
+  o.noise_px = 0.5;
+  o.with_calibration = true;
+  o.seed = 5;
+  const Scene scene = RandomScene(o);
+  RefPlaneOptions so;
+  so.metric = true;
+  RefPlaneResult r = SolveRefPlane(scene.views, scene.reference, so);
+  ASSERT_TRUE(IsRefinable(r)) << r.message;
+  const std::array<Eigen::Vector3d, 4> w = ReferenceOf(scene);
+  ASSERT_TRUE(RegaugeToReference(w, &r));
+  ASSERT_TRUE(SnapToReference(w, &r));
+  const RefPlaneResult start = r;
+  RefineOptions ro;
+  ro.fixed_points.assign(scene.reference.begin(), scene.reference.end());
+  const RefineSummary s = RefineRefPlane(scene.views, &r, ro);
+  ASSERT_TRUE(s.ok) << s.message;
+  EXPECT_LE(s.rms_after_px, s.rms_before_px);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(r.points.at(scene.reference[k]), w[k]);
+  double moved = 0;
+  for (const auto& [id, x] : r.points) moved = std::max(moved, (x - start.points.at(id)).norm());
+  EXPECT_GT(moved, 1e-6);
+  RefPlaneResult projective = start;
+  projective.frame_kind = FrameKind::kProjective;
+  EXPECT_FALSE(SnapToReference(w, &projective));
 }
 
 TEST(RefPlaneMetricFrame, ImplausibleAnswersAreNeverOk) {

@@ -258,10 +258,15 @@ RefineSummary RefineRefPlane(const std::vector<View>& views, RefPlaneResult* res
     s.message = "no observations to refine";
     return s;
   }
+  const std::set<std::string> fixed(options.fixed_points.begin(), options.fixed_points.end());
   for (auto& [id, x] : xh) {
     if (!problem.HasParameterBlock(x.data())) continue;
     if (metric) {
-      problem.SetManifold(x.data(), new ceres::SubsetManifold(4, {3}));  // W = 1 fixed
+      if (fixed.count(id)) {
+        problem.SetParameterBlockConstant(x.data());
+      } else {
+        problem.SetManifold(x.data(), new ceres::SubsetManifold(4, {3}));  // W = 1 fixed
+      }
     } else {
       problem.SetManifold(x.data(), new ceres::SphereManifold<4>());
       if (refs.count(id) && !options.refine_reference_points) problem.SetParameterBlockConstant(x.data());

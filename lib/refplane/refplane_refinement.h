@@ -26,6 +26,10 @@ struct RefineOptions {
   // With a perfect basis (noise-free reference points) this is the maximum-likelihood estimate: 3m + 3n - 4
   // free parameters, expected RMS MlExpectedRmsExactBasis (refplane_scene.h). Ignored in metric mode.
   bool keep_basis = false;
+  // Metric frame: points held at their value in the result, e.g. the four reference points put on a known
+  // geometry (refplane_metric_frame.h SnapToReference): the maximum-likelihood estimate given that geometry, with
+  // the gauge fixed by it (docs/math.md §B.14). Ignored in projective mode.
+  std::vector<std::string> fixed_points;
   void Check() const;                    // throws InputError
 };
 

@@ -49,6 +49,7 @@ class NoPlanar : public PlanarSolver {
 struct Errors {
   int solves = 0, metric = 0, ok = 0;
   int corners = 0;             // world-tag corners compared (last solve)
+  int points = 0;              // points of the last solve
   double corner_rms_m = 0, corner_max_m = 0;
   double position_max_m = 0, orientation_max_deg = 0;
   std::string last_status, last_message;
@@ -56,7 +57,8 @@ struct Errors {
 
 // Replays the rig's observations through the service with the real solvers and scores the last refplane_t
 // against the truth, in the reference tag's frame (no alignment: the frame is part of the interface).
-Errors RunTable(double noise_px, int max_object_frames, bool calibrated, double duration_s = 5) {
+Errors RunTable(double noise_px, int max_object_frames, bool calibrated, double duration_s = 5,
+               bool estimate_clocks = false) {
   synth::SynthOptions so = synth::PresetOptions("table");
   so.duration_s = duration_s;
   so.observation_noise_px = noise_px;
@@ -77,6 +79,8 @@ Errors RunTable(double noise_px, int max_object_frames, bool calibrated, double 
     for (auto& c : cfg.cameras) c.model.reset();
   cfg.reconstruct.refplane_max_object_frames = max_object_frames;
   cfg.reconstruct.refplane_period_us = 1'000'000;
+  // The rendered cameras are in step and the rig YAML says so: trusted as configured unless estimated live.
+  cfg.reconstruct.clock.estimate = estimate_clocks;
 
   SolverSet solvers = MakeSolvers(cfg);
   NoPlanar planar;
@@ -101,6 +105,7 @@ Errors RunTable(double noise_px, int max_object_frames, bool calibrated, double 
   const refplane_t& m = sink.refplane.back();
   e.last_status = m.status_name;
   e.last_message = m.message;
+  e.points = m.num_points;
   std::printf("last refplane_t: %s (%s), linear %s, refine %s, %d views, %d points, rms %.4f px, predicted error "
               "%.3g, %s\n",
               m.status_name.c_str(), m.frame_kind.c_str(), m.linear_status_name.c_str(), m.refine_outcome.c_str(),
@@ -166,15 +171,16 @@ TEST(RefplaneMetricService, NoiseFreeTableRigIsExactInTheReferenceFrame) {
 
 TEST(RefplaneMetricService, NoisyTableRigGivesMillimetres) {
   // sigma 0.5 px per corner and frame, object points of 2 keyframes in the solve (the service's default).
-  // Measured: corners RMS 1.78 mm, max 2.94 mm; cameras 7.9 mm, 0.23 deg (the static tags are averaged over the
-  // window's keyframes; a camera's position along its viewing direction is the weakest).
+  // Measured (this seed): corners RMS 1.84 mm, max 2.91 mm; cameras 8.1 mm, 0.23 deg (the static tags are
+  // averaged over the window's keyframes; a camera's position along its viewing direction is the weakest). Over
+  // seeds 1-7: corner RMS median 2.1 mm, worst 4.9 mm (docs/math.md §B.14).
   const Errors e = RunTable(0.5, /*max_object_frames=*/2, /*calibrated=*/true);
   ASSERT_GT(e.solves, 0);
   EXPECT_EQ(e.metric, e.solves);
   EXPECT_EQ(e.ok, e.solves) << e.last_message;
   EXPECT_GE(e.corners, 12);
-  EXPECT_LT(e.corner_rms_m, 0.002);
-  EXPECT_LT(e.corner_max_m, 0.005);
+  EXPECT_LT(e.corner_rms_m, 0.003);
+  EXPECT_LT(e.corner_max_m, 0.006);
   EXPECT_LT(e.position_max_m, 0.02);
   EXPECT_LT(e.orientation_max_deg, 0.5);
 }
@@ -183,6 +189,18 @@ TEST(RefplaneMetricService, UncalibratedRigKeepsTheProjectiveSolve) {
   const Errors e = RunTable(0.0, /*max_object_frames=*/2, /*calibrated=*/false, /*duration_s=*/3);
   ASSERT_GT(e.solves, 0);
   EXPECT_EQ(e.metric, 0);
+}
+
+TEST(RefplaneMetricService, ObjectPointsWaitForConfirmedClocks) {
+  // Live clock estimation on, nothing confirmed yet in 3 s: the object points (one static scene only if the
+  // cameras saw them at the same instant) stay out of the solve and the message says why.
+  const Errors e = RunTable(0.0, /*max_object_frames=*/2, /*calibrated=*/true, /*duration_s=*/3,
+                            /*estimate_clocks=*/true);
+  ASSERT_GT(e.solves, 0);
+  EXPECT_EQ(e.ok, e.solves) << e.last_message;
+  EXPECT_NE(e.last_message.find("object points left out"), std::string::npos) << e.last_message;
+  EXPECT_EQ(e.points, 20);  // the reference and 3 world tags: 4 corners and the centre each
+  EXPECT_LT(e.corner_max_m, 1e-6);
 }
 
 }  // namespace

@@ -2,7 +2,8 @@
 """Prints the demo's table from demo-out/ and checks it against the documented bounds (README, "The demo").
 
 Inputs (written by tools/demo): eval_planar.json (rigrecon-eval planar --json), log_summary.json
-(rigrecon-logstat), topview stats (rigrecon-plot output in plot.json), planar_result.json.
+(rigrecon-logstat, with the last REFPLANE solve), topview stats (rigrecon-plot output in plot.json),
+planar_result.json, rig/groundtruth.json (the reference-plane rows).
 Writes summary.json. Exit status 0 = every bound met, 1 = a bound exceeded, 2 = missing input.
 """
 import json
@@ -33,6 +34,9 @@ BOUNDS_BY_PRESET = {
     },
 }
 BOUNDS = BOUNDS_BY_PRESET["default"]
+# The reference-plane solve's world-tag corners in a metric frame (calibrated rigs, docs/math.md §B.14); only
+# checked when the service published a metric solve.
+REFPLANE_CORNER_RMS_MM_MAX = 10.0
 
 
 def load(path):
@@ -139,6 +143,182 @@ def clock_offset_rows(out, result):
             "bounds": {"clock_offset_error_us_max": BOUNDS["clock_offset_error_us_max"]}}
 
 
+# ---- the reference-plane solve (docs/math.md §B.14): 3x3 / 4x4 helpers (no numpy on a bare Debian) ----------
+def _mat(T, n=4):
+    """Row-major list of n*n numbers or list of rows -> list of rows."""
+    if T and not isinstance(T[0], list):
+        return [list(T[i * n:(i + 1) * n]) for i in range(n)]
+    return [list(r) for r in T]
+
+
+def _rot(T):
+    return [row[:3] for row in T[:3]]
+
+
+def _mul(A, B):
+    return [[sum(A[i][k] * B[k][j] for k in range(len(B))) for j in range(len(B[0]))] for i in range(len(A))]
+
+
+def _tr(A):
+    return [list(r) for r in zip(*A)]
+
+
+def _mv(A, v):
+    return [sum(A[i][k] * v[k] for k in range(len(v))) for i in range(len(A))]
+
+
+def _sub(a, b):
+    return [x - y for x, y in zip(a, b)]
+
+
+def _norm(a):
+    return math.sqrt(sum(x * x for x in a))
+
+
+def _angle_deg(R):
+    c = (R[0][0] + R[1][1] + R[2][2] - 1) / 2
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def _centre(T):
+    """Camera centre -R^T t of T_camera_frame."""
+    return [-x for x in _mv(_tr(_rot(T)), [T[0][3], T[1][3], T[2][3]])]
+
+
+def _quat(R):
+    w = math.sqrt(max(0.0, 1 + R[0][0] + R[1][1] + R[2][2])) / 2
+    x = math.copysign(math.sqrt(max(0.0, 1 + R[0][0] - R[1][1] - R[2][2])) / 2, R[2][1] - R[1][2])
+    y = math.copysign(math.sqrt(max(0.0, 1 - R[0][0] + R[1][1] - R[2][2])) / 2, R[0][2] - R[2][0])
+    z = math.copysign(math.sqrt(max(0.0, 1 - R[0][0] - R[1][1] + R[2][2])) / 2, R[1][0] - R[0][1])
+    return [w, x, y, z]
+
+
+def _from_quat(q):
+    n = _norm(q)
+    w, x, y, z = (c / n for c in q)
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+
+
+def _rigid_fit(src, dst):
+    """Horn's closed form: R, t minimising sum |R src_i + t - dst_i|^2 (the largest eigenvector of his 4x4 N by
+    power iteration on N + |N| I, positive definite)."""
+    n = len(src)
+    ms = [sum(p[i] for p in src) / n for i in range(3)]
+    md = [sum(p[i] for p in dst) / n for i in range(3)]
+    S = [[sum((a[i] - ms[i]) * (b[j] - md[j]) for a, b in zip(src, dst)) for j in range(3)] for i in range(3)]
+    (xx, xy, xz), (yx, yy, yz), (zx, zy, zz) = S
+    N = [[xx + yy + zz, yz - zy, zx - xz, xy - yx],
+         [yz - zy, xx - yy - zz, xy + yx, zx + xz],
+         [zx - xz, xy + yx, -xx + yy - zz, yz + zy],
+         [xy - yx, zx + xz, yz + zy, -xx - yy + zz]]
+    shift = sum(abs(v) for row in N for v in row) + 1e-300
+    q = [1.0, 0.0, 0.0, 0.0]
+    for _ in range(500):
+        q = [sum((N[i][k] + (shift if i == k else 0)) * q[k] for k in range(4)) for i in range(4)]
+        nq = _norm(q)
+        q = [v / nq for v in q]
+    R = _from_quat(q)
+    t = _sub(md, _mv(R, ms))
+    return R, t
+
+
+def _reference_frame(points, tag):
+    """T_world_reference of the reference tag (refplane_t.lcm: origin its centre, x from corner 0 to 1, y from
+    corner 3 to 0, z = x cross y) from the truth's corners: (R_world_ref, origin)."""
+    c = [points[f"{tag}:{k}"] for k in range(4)]
+    x = _sub(c[1], c[0])
+    x = [v / _norm(x) for v in x]
+    y0 = _sub(c[0], c[3])
+    d = sum(a * b for a, b in zip(y0, x))
+    y = [a - d * b for a, b in zip(y0, x)]
+    y = [v / _norm(y) for v in y]
+    z = [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]]
+    origin = [sum(p[i] for p in c) / 4 for i in range(3)]
+    return _tr([x, y, z]), origin
+
+
+def refplane_rows(out, logs, result):
+    """The service's last reference-plane solve: status, and when metric (calibrated rig: docs/math.md §B.14) the
+    world tags' corner error in mm and the cameras against the truth, in the reference tag's frame (no alignment:
+    the frame is part of refplane_t), and against the planar solution's cameras (fitted rigid transform rig ->
+    reference frame; the component along the motion axis is left out, the planar solution leaves each camera's
+    height free, docs/math.md §D.3)."""
+    rp = logs.get("last_refplane")
+    if not rp:
+        return None
+    rows = [("refplane solves OK / published", f"{logs.get('refplane_ok', 0)} / {logs.get('refplane_messages', 0)}", None),
+            ("refplane last solve: status / frame / units",
+             f"{rp.get('status')} / {rp.get('frame_kind')} / {rp.get('units')}", None)]
+    checks, bounds = {}, {}
+    truth = load(os.path.join(out, "rig", "groundtruth.json")) or {}
+    world = truth.get("world", {})
+    tpts, tag = world.get("points", {}), world.get("reference_tag")
+    if rp.get("frame_kind") != "metric" or tag is None or f"{tag}:0" not in tpts:
+        return {"rows": rows, "checks": checks, "bounds": bounds}
+    R_wr, o = _reference_frame(tpts, tag)
+    R_rw = _tr(R_wr)
+    to_ref = lambda p: _mv(R_rw, _sub(p, o))  # noqa: E731
+    est, tru = [], []
+    for pid, x in rp.get("points", {}).items():
+        if "@" in pid or pid.endswith(":c") or pid not in tpts:
+            continue  # object points of keyframes, tag centres
+        est.append(x)
+        tru.append(to_ref(tpts[pid]))
+    if len(est) >= 3:
+        # In the published frame (fixed by the reference tag's 4 corners alone: its own error included), and
+        # after the best rigid motion over all world-tag corners (the reconstruction's shape, metric scale kept).
+        errs = [_norm(_sub(a, b)) for a, b in zip(est, tru)]
+        rms = math.sqrt(sum(e * e for e in errs) / len(errs))
+        R, t = _rigid_fit(est, tru)
+        fit = [_norm(_sub([u + w for u, w in zip(_mv(R, a), t)], b)) for a, b in zip(est, tru)]
+        rms_fit = math.sqrt(sum(e * e for e in fit) / len(fit))
+        rows.append((f"refplane world-tag corners vs truth ({len(errs)}), reference-tag frame: RMS / max",
+                     f"{1000 * rms:.2f} / {1000 * max(errs):.2f} mm", None))
+        rows.append(("refplane world-tag corners vs truth, rigidly aligned: RMS / max",
+                     f"{1000 * rms_fit:.2f} / {1000 * max(fit):.2f} mm", REFPLANE_CORNER_RMS_MM_MAX))
+        checks["refplane_corner_rms_mm"] = 1000 * rms_fit
+        bounds["refplane_corner_rms_mm"] = REFPLANE_CORNER_RMS_MM_MAX
+    tcams = {c["id"]: c for c in truth.get("cameras", []) if c.get("T_camera_world")}
+    pcams = {c["id"]: c for c in result.get("cameras", []) if c.get("T_camera_rig")}
+    pos, ori, pairs = [], [], []
+    for v in rp.get("views", []):
+        T = _mat(v.get("T_camera_world", []))
+        if len(T) != 4 or T[3][3] != 1:
+            continue
+        tc = tcams.get(v["camera"])
+        if tc:  # truth in the reference frame: T_camera_ref = T_camera_world T_world_ref
+            Rt = _mul(_rot(_mat(tc["T_camera_world"])), R_wr)
+            ori.append(_angle_deg(_mul(_rot(T), _tr(Rt))))
+            pos.append(_norm(_sub(_centre(T), to_ref(_centre(_mat(tc["T_camera_world"]))))))
+        if v["camera"] in pcams:
+            pairs.append((T, _mat(pcams[v["camera"]]["T_camera_rig"])))
+    if pos:
+        rows.append(("refplane cameras vs truth: worst position / orientation",
+                     f"{1000 * max(pos):.1f} mm / {max(ori):.3f} deg", None))
+    if len(pairs) >= 2 and result.get("model") == "perspective":
+        # R_ref_rig per camera = R_camera_ref^T R_camera_rig, averaged (quaternions, signs aligned).
+        qs = [_quat(_mul(_tr(_rot(a)), _rot(b))) for a, b in pairs]
+        q = [0.0] * 4
+        for qi in qs:
+            sgn = 1 if sum(x * y for x, y in zip(qi, qs[0])) >= 0 else -1
+            q = [x + sgn * y for x, y in zip(q, qi)]
+        R = _from_quat(q)
+        axis = _mv(R, result.get("axis", [0, 0, 1]))
+        axis = [a / _norm(axis) for a in axis]
+        perp = lambda d: _sub(d, [sum(x * y for x, y in zip(d, axis)) * a for a in axis])  # noqa: E731
+        ds = [perp(_sub(_centre(a), _mv(R, _centre(b)))) for a, b in pairs]
+        t = [sum(d[i] for d in ds) / len(ds) for i in range(3)]
+        dpos = [_norm(_sub(d, t)) for d in ds]
+        dori = [_angle_deg(_mul(_rot(a), _tr(_mul(_rot(b), _tr(R))))) for a, b in pairs]
+        rows.append((f"refplane vs planar cameras ({len(pairs)}): worst position (across the axis) / orientation",
+                     f"{1000 * max(dpos):.1f} mm / {max(dori):.3f} deg", None))
+    elif result.get("model") == "perspective":
+        rows.append(("refplane vs planar cameras", f"n/a ({len(pairs)} camera(s) in both)", None))
+    return {"rows": rows, "checks": checks, "bounds": bounds}
+
+
 def camera_pose_row(ev, cam_rel):
     """The cameras' error in the model the service solved in: pose (mm / deg) for perspective cameras, the
     relative error of the 2x4 matrices for affine ones."""
@@ -209,6 +389,11 @@ def main():
         rows += clocks["rows"]
         checks.update(clocks["checks"])
         bounds.update(clocks["bounds"])
+    ref = refplane_rows(out, logs, result)
+    if ref:
+        rows += ref["rows"]
+        checks.update(ref["checks"])
+        bounds.update(ref["bounds"])
     kill = kill_test_rows(out, logs)
     if kill:
         rows += kill["rows"]

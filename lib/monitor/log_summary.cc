@@ -53,6 +53,7 @@ LogSummary SummarizeLog(const std::string& path, const bus::ChannelNames& names)
   router.Add<refplane_t>(bus::RegexEscape(names.RefPlane()), [&](const refplane_t& m, const bus::ReceiveInfo&) {
     ++s.refplane_messages;
     if (m.status == 0) ++s.refplane_ok;
+    s.last_refplane = m;
   });
   bus::LogEvent ev;
   while (log.Next(&ev)) {
@@ -100,6 +101,24 @@ std::string LogSummaryToJson(const LogSummary& s) {
   j["planar_ok"] = s.planar_ok;
   j["refplane_messages"] = s.refplane_messages;
   j["refplane_ok"] = s.refplane_ok;
+  if (s.last_refplane) {
+    const refplane_t& m = *s.last_refplane;
+    nlohmann::json r = {{"utime", m.utime}, {"status", m.status_name}, {"message", m.message},
+                        {"frame_kind", m.frame_kind}, {"units", m.units}, {"rms_px", m.rms_px},
+                        {"linear_status", m.linear_status_name}, {"refine_outcome", m.refine_outcome},
+                        {"predicted_error", m.predicted_error}};
+    r["points"] = nlohmann::json::object();
+    for (std::size_t i = 0; i < m.point_ids.size() && i < m.points.size(); ++i)
+      r["points"][m.point_ids[i]] = {m.points[i][0], m.points[i][1], m.points[i][2]};
+    r["views"] = nlohmann::json::array();
+    for (std::size_t v = 0; v < m.views.size(); ++v) {
+      nlohmann::json jv = {{"camera", m.views[v].camera_id},
+                           {"center", {m.views[v].center[0], m.views[v].center[1], m.views[v].center[2]}}};
+      if (v < m.T_camera_world.size()) jv["T_camera_world"] = m.T_camera_world[v];  // 16, row-major
+      r["views"].push_back(jv);
+    }
+    j["last_refplane"] = r;
+  }
   j["log_damage"] = {{"corrupt_regions", s.log.corrupt_regions}, {"skipped_bytes", s.log.skipped_bytes},
                      {"truncated_tail", s.log.truncated_tail}};
   return io::DumpJson(j, 2) + "\n";

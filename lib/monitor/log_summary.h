@@ -14,6 +14,7 @@
 #include "bus/log_reader.h"
 #include "rigrecon/capture_status_t.hpp"
 #include "rigrecon/reconstruct_status_t.hpp"
+#include "rigrecon/refplane_t.hpp"
 
 namespace rigrecon::monitor {
 
@@ -33,6 +34,9 @@ struct LogSummary {
   std::map<std::string, capture_status_t> last_capture_status;
   std::optional<reconstruct_status_t> last_reconstruct_status;
   int64_t planar_messages = 0, planar_ok = 0, refplane_messages = 0, refplane_ok = 0;
+  // The newest reference-plane solve (JSON "last_refplane": status, frame, units, points, views' centres and
+  // T_camera_world; tools/demo scores it against the truth).
+  std::optional<refplane_t> last_refplane;
   // Every reconstruct_status_t: (utime µs, state), and every planar_motion_t: (utime µs, status name, the
   // cameras the window had no points of, from its message), in log order (fault timelines, e.g. the demo's
   // --kill-test).

@@ -41,12 +41,13 @@ TEST(LogSummary, CountsFramesGapsRestartsAndStatus) {
     planar_motion_t missing = bus::testing::MakePlanarMotion();
     missing.message = "ok; cameras without points in every keyframe: cam0,cam2; more";
     Write(log, "PLANAR_MOTION", missing, t++);
+    Write(log, "REFPLANE", bus::testing::MakeRefPlane(), t++);
     const uint8_t garbage[5] = {1, 2, 3, 4, 5};
     lcm::LogEvent ev{0, t++, "TAGS_cam0", 5, const_cast<uint8_t*>(garbage)};
     log.writeEvent(&ev);
   }
   const LogSummary s = SummarizeLog(path, {});
-  EXPECT_EQ(s.events, 14);
+  EXPECT_EQ(s.events, 15);
   EXPECT_EQ(s.rejected, 1);
   EXPECT_EQ(s.cameras.at("cam0").frames, 7);
   EXPECT_EQ(s.cameras.at("cam0").seq_gaps, 1);
@@ -64,6 +65,12 @@ TEST(LogSummary, CountsFramesGapsRestartsAndStatus) {
   EXPECT_EQ(s.planar_timeline[0].missing_cameras, "");
   EXPECT_EQ(s.planar_timeline[1].missing_cameras, "cam0,cam2");
   EXPECT_NE(LogSummaryToJson(s).find("\"seq_gaps\": 1"), std::string::npos);
+  EXPECT_EQ(s.refplane_messages, 1);
+  ASSERT_TRUE(s.last_refplane.has_value());
+  const std::string json = LogSummaryToJson(s);
+  EXPECT_NE(json.find("\"last_refplane\""), std::string::npos);
+  EXPECT_NE(json.find("\"units\": \"m\""), std::string::npos);
+  EXPECT_NE(json.find("\"T_camera_world\""), std::string::npos);
   std::filesystem::remove(path);
   EXPECT_THROW(SummarizeLog("/nonexistent.lcm", {}), InputError);
 }

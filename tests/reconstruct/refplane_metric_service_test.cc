@@ -4,11 +4,13 @@
 // through the lens, and refplane_t carries the cameras' poses and the world tags' corners in metres in the
 // reference tag's plane frame (docs/math.md §B.14, docs/formats.md). Against the renderer's truth: exact when
 // noise-free, millimetres with noise; an uncalibrated rig keeps the projective solve.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -95,6 +97,9 @@ Errors RunTable(double noise_px, int max_object_frames, bool calibrated, double 
 
   Errors e;
   e.solves = static_cast<int>(sink.refplane.size());
+  std::vector<double> ms = rec.stats().refplane_ms;  // wall clock per solve (inputs + solve), not asserted
+  std::sort(ms.begin(), ms.end());
+  if (!ms.empty()) std::printf("reference-plane solve wall ms: median %.1f, max %.1f\n", ms[ms.size() / 2], ms.back());
   for (const refplane_t& m : sink.refplane) {
     e.metric += m.frame_kind == "metric";
     e.ok += m.status == 0;

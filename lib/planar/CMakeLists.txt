@@ -19,7 +19,7 @@ rigrecon_add_test(planar_refinement_test SOURCES planar_refinement_test.cc DEPS 
 # Result JSON and the batch-tool subcommands.
 rigrecon_add_library(planar_cli
   SOURCES planar_cli.cc
-  DEPS rigrecon::planar rigrecon::io rigrecon::timesync rigrecon::interop CLI11::CLI11)
+  DEPS rigrecon::planar rigrecon::io rigrecon::timesync rigrecon::timesync_perspective rigrecon::interop CLI11::CLI11)
 rigrecon_add_test(planar_cli_test SOURCES planar_cli_test.cc DEPS rigrecon::planar_cli)
 if(RIGRECON_BUILD_TOOLS)
   # End to end through the binaries: generator -> rigrecon-solve planar -> rigrecon-eval planar.

@@ -15,6 +15,7 @@
 #include "planar/perspective_window.h"
 #include "planar/planar_alignment.h"
 #include "planar/planar_result_io.h"
+#include "timesync/perspective_offsets.h"
 #include "timesync/synchronise.h"
 
 namespace rigrecon::planar {
@@ -35,8 +36,26 @@ int RunSolveCommand(io::Observations obs, const std::string& out, bool refine, d
     to.Check();
     timesync::TimeOffsetSummary ts;
     io::Observations synchronised;
-    const bool ok = timesync::EstimateAndSynchronise(obs, to, &ts, &synchronised);
-    std::printf("planar: %s\n", ts.BriefReport().c_str());
+    bool ok = false;
+    if (camera_model == PlanarCameraModel::kPerspective) {
+      // The affine estimate as the start, refined in the perspective model (docs/math.md §D.5).
+      timesync::PerspectiveOffsetOptions po;
+      po.max_offset_us = time_offsets.max_offset_us;
+      po.Check();
+      PlanarPipelineOptions so;
+      so.camera_model = camera_model;
+      so.intrinsics = IntrinsicsOf(obs);
+      so.tag_size = model.tag_size;
+      so.Check();
+      timesync::PerspectiveOffsetSummary ps;
+      ok = timesync::EstimatePerspectiveOffsets(obs, po, so, &ps, &synchronised);
+      std::printf("planar: perspective start: %s\n", ps.start.BriefReport().c_str());
+      std::printf("planar: %s\n", ps.BriefReport().c_str());
+      ts = ps.offsets;
+    } else {
+      ok = timesync::EstimateAndSynchronise(obs, to, &ts, &synchronised);
+      std::printf("planar: %s\n", ts.BriefReport().c_str());
+    }
     if (!ok) {  // the time-offset status (docs/formats.md): no frames, no cameras
       io::Json j;
       j["format"] = "rigrecon.planar_result/1";

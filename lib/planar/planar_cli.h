@@ -16,8 +16,9 @@ namespace rigrecon::planar {
 void RegisterSolveCommand(CLI::App& app);
 void RegisterEvalCommand(CLI::App& app);
 
-// --estimate-time-offsets: camera clock offsets from the tracks (lib/timesync, docs/math.md §D.2), then the solve on
-// the observations resampled onto the first camera's utimes. A status other than OK exits 1 with that status.
+// --estimate-time-offsets: camera clock offsets from the tracks (lib/timesync: docs/math.md §D.2 with the affine
+// model, §D.5 in the perspective model, i.e. when every camera has K), then the solve on the observations resampled
+// onto the first camera's utimes. A status other than OK exits 1 with that status.
 struct PlanarSolveTimeOffsets {
   bool estimate = false;
   double max_offset_us = 200000.0;  // bound on |offset| relative to the first camera

@@ -4,6 +4,11 @@ rigrecon_add_library(timesync
   SOURCES time_offsets.cc synchronise.cc
   DEPS rigrecon::common rigrecon::io Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg)
+# The offsets refined in the perspective model (docs/math.md §D.5): needs the perspective planar solver.
+rigrecon_add_library(timesync_perspective
+  SOURCES perspective_offsets.cc
+  DEPS rigrecon::timesync rigrecon::planar rigrecon::camera Eigen3::Eigen
+  PRIVATE_DEPS Ceres::ceres)
 rigrecon_add_library(timesync_scene
   SOURCES timesync_scene.cc
   DEPS rigrecon::timesync rigrecon::planar)
@@ -15,3 +20,7 @@ rigrecon_add_test(timesync_cli_test SOURCES timesync_cli_test.cc DEPS rigrecon::
 if(TARGET rigrecon::synth)
   rigrecon_add_test(synth_timing_test SOURCES synth_timing_test.cc DEPS rigrecon::synth rigrecon::timesync)
 endif()
+rigrecon_add_test(perspective_offsets_test SOURCES perspective_offsets_test.cc
+  DEPS rigrecon::timesync_perspective rigrecon::timesync_scene)
+rigrecon_add_test(perspective_offsets_noise_test SOURCES perspective_offsets_noise_test.cc
+  DEPS rigrecon::timesync_perspective rigrecon::timesync_scene LABELS slow)

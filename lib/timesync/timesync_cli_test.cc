@@ -1,6 +1,7 @@
 // rigrecon-solve planar --estimate-time-offsets as a function on generated files: offsets and their std in the
 // result, the result's frames on the first camera's utimes, the reconstruction after synchronisation as exact as
-// with synchronised input, and the statuses of the degenerate cases (docs/formats.md, docs/math.md §D.2).
+// with synchronised input, and the statuses of the degenerate cases (docs/formats.md, docs/math.md §D.2); with
+// perspective cameras in the perspective model (§D.5).
 #include <cmath>
 #include <filesystem>
 
@@ -10,6 +11,8 @@
 #include "common/check.h"
 #include "planar/planar_cli.h"
 #include "io/json_util.h"
+#include "planar/perspective_eval.h"
+#include "planar/perspective_window.h"
 #include "planar/planar_alignment.h"
 #include "planar/planar_result_io.h"
 #include "timesync/synchronise.h"
@@ -57,6 +60,52 @@ TEST(TimesyncCli, EstimatesOffsetsThenSolvesSynchronisedExactly) {
   EXPECT_LE(e.t_rel, 1e-6);
   EXPECT_LE(e.points_rel, 1e-6);
   EXPECT_LE(e.camera_rel, 1e-6);
+  std::filesystem::remove(in);
+  std::filesystem::remove(out);
+}
+
+// A near, wide, distorted rig (every camera has K: the model is perspective): the offsets are estimated in the
+// perspective model (docs/math.md §D.5), within 1 us noise-free, and the reconstruction afterwards is exact.
+TEST(TimesyncCli, PerspectiveRigEstimatesOffsetsInThePerspectiveModel) {
+  PerspectiveSyncSceneOptions o;
+  o.geometry.num_cameras = 4;
+  o.geometry.num_points_per_camera = 8;
+  o.geometry.camera_distance = 6.0;
+  o.geometry.lens = planar::SceneLens::kMixed;
+  o.duration_s = 5.0;
+  o.seed = 21;
+  for (const auto& [offset, phase] : std::vector<std::pair<int64_t, double>>{{7'000, 0.0}, {-24'321, 0.4}, {36'789, 0.75}, {51'000, 0.2}}) {
+    SyncCameraSpec c;
+    c.clock_offset_us = offset;
+    c.phase_frames = phase;
+    o.cameras.push_back(c);
+  }
+  o.cameras[2].drop_fraction = 0.1;
+  const PerspectiveSyncScene scene = MakePerspectiveSyncScene(o);
+  const std::string in = TempPath("obs_p.json"), out = TempPath("result_p.json");
+  io::WriteObservations(scene.observations, in);
+  ASSERT_EQ(planar::RunSolveCommand(in, out, true, 0.0, true, {true, 200000.0}), 0);
+  const planar::PlanarResult r = planar::ReadPlanarResult(out);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(r.model, planar::PlanarCameraModel::kPerspective);
+  ASSERT_EQ(r.clock_offsets.size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const auto& c = r.clock_offsets.at(scene.observations.cameras[k].id);
+    EXPECT_NEAR(c.offset_us, scene.true_offset_us[k], 1.0) << k;
+    if (k > 0) {
+      EXPECT_TRUE(std::isfinite(c.std_us) && c.std_us > 0.0);
+    }
+  }
+  planar::PerspectivePlanarSolution estimate;
+  std::vector<camera::CameraModel> intrinsics;
+  ASSERT_TRUE(planar::ToPerspectiveSolution(r.solution, &estimate, &intrinsics));
+  const planar::PerspectiveErrors e = planar::EvaluatePerspectiveSolution(estimate, scene.truth);
+  ASSERT_TRUE(e.valid) << e.message;
+  EXPECT_LE(e.angle_max_rad, 1e-6);
+  EXPECT_LE(e.t_rel, 1e-6);
+  EXPECT_LE(e.points_rel, 1e-6);
+  EXPECT_LE(e.camera_orientation_max_deg, 1e-4);
+  EXPECT_GE(e.num_frames, 130);
   std::filesystem::remove(in);
   std::filesystem::remove(out);
 }

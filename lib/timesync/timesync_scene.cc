@@ -110,3 +110,74 @@ SyncScene MakeSyncScene(const SyncSceneOptions& o) {
 }
 
 }  // namespace rigrecon::timesync
+
+namespace rigrecon::timesync {
+
+PerspectiveSyncScene MakePerspectiveSyncScene(const PerspectiveSyncSceneOptions& o) {
+  planar::PerspectiveSceneOptions go = o.geometry;
+  RIGRECON_CHECK_EQ(static_cast<std::size_t>(go.num_cameras), o.cameras.size());
+  go.num_frames = 1;
+  go.noise_sigma_px = 0.0;
+  go.seed = o.seed;
+  const planar::PerspectiveScene geometry = planar::MakePerspectiveScene(go);
+  const double scale = go.translation_extent * go.object_half_size / 2.6;
+  const int64_t start = 1'000'000;  // rig time of T = 0 (µs)
+  std::mt19937 rng(o.seed * 7919u + 3u);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  auto motion_at = [&](int64_t exposure, double* angle, Eigen::Vector2d* t) {
+    SyncMotionAt(o.motion, static_cast<double>(exposure) * 1e-6, o.seed, angle, t);
+    *t *= scale;
+  };
+  PerspectiveSyncScene scene;
+  scene.intrinsics = geometry.problem.intrinsics;
+  scene.tag_size = geometry.problem.tag_size;
+  for (std::size_t k = 0; k < o.cameras.size(); ++k) {
+    const SyncCameraSpec& spec = o.cameras[k];
+    const planar::PerspectiveCameraSolution& cam = geometry.truth.cameras[k];
+    const camera::CameraModel& in = scene.intrinsics[k];
+    io::CameraInfo info{cam.id, in.image_size[0], in.image_size[1], Eigen::Vector4d(in.K[0], in.K[1], in.K[2], in.K[3]),
+                        in.distortion};
+    scene.observations.cameras.push_back(info);
+    scene.true_offset_us.push_back(static_cast<double>(spec.clock_offset_us - o.cameras[0].clock_offset_us));
+    for (int f = 0;; ++f) {
+      const auto exposure = static_cast<int64_t>(std::llround((f + spec.phase_frames) / spec.fps * 1e6));
+      if (exposure > static_cast<int64_t>(o.duration_s * 1e6)) break;
+      const bool drop = spec.drop_fraction > 0 && uni(rng) < spec.drop_fraction;
+      double angle;
+      Eigen::Vector2d t;
+      motion_at(exposure, &angle, &t);
+      io::ObservationFrame fr;
+      fr.camera = cam.id;
+      fr.utime = start + exposure + spec.clock_offset_us;
+      for (Eigen::Index n = 0; n < cam.points.cols(); ++n) {
+        Eigen::Vector3d X = cam.points.col(n);
+        X.head<2>() = planar::PlanarRotation(angle) * X.head<2>() + t;
+        const Eigen::Vector3d Xc = cam.T_camera_rig.topLeftCorner<3, 3>() * X + cam.T_camera_rig.topRightCorner<3, 1>();
+        Eigen::Vector2d uv = in.Project(Xc);
+        if (o.noise_sigma_px > 0) uv += o.noise_sigma_px * Eigen::Vector2d(gauss(rng), gauss(rng));
+        fr.points[cam.point_ids[static_cast<std::size_t>(n)]] = uv;
+      }
+      if (!drop) scene.observations.frames.push_back(std::move(fr));
+    }
+  }
+  scene.problem = ProblemFromObservations(scene.observations);
+  planar::PerspectivePlanarSolution& gt = scene.truth;
+  gt.units = "m";
+  for (const auto& fr : scene.observations.frames)
+    if (fr.camera == geometry.truth.cameras[0].id) gt.utimes.push_back(fr.utime);
+  const auto F = static_cast<Eigen::Index>(gt.utimes.size());
+  gt.angle.resize(F);
+  gt.t.resize(2, F);
+  for (Eigen::Index f = 0; f < F; ++f) {
+    double angle;
+    Eigen::Vector2d t;
+    motion_at(gt.utimes[static_cast<std::size_t>(f)] - o.cameras[0].clock_offset_us - start, &angle, &t);
+    gt.angle[f] = angle;
+    gt.t.col(f) = t;
+  }
+  gt.cameras = geometry.truth.cameras;
+  return scene;
+}
+
+}  // namespace rigrecon::timesync

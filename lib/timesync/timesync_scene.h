@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "io/observations.h"
+#include "planar/perspective_scene.h"
 #include "planar/planar_solver.h"
 #include "timesync/time_offsets.h"
 
@@ -52,6 +53,29 @@ SyncScene MakeSyncScene(const SyncSceneOptions& options);
 // Options for one camera per offset (8 points, 30 fps, no drops) with the given clock offsets and phases.
 SyncSceneOptions SyncRig(const std::vector<int64_t>& clock_offsets_us, const std::vector<double>& phase_frames,
                          uint32_t seed);
+
+// The same clocks and continuous motions with perspective cameras (planar::MakePerspectiveScene's geometry: near,
+// wide, distorted lenses; metres), for the perspective offset refinement (docs/math.md §D.5). The motion's
+// translation is SyncMotionAt's scaled by translation_extent * object_half_size / 2.6 (its largest excursion).
+struct PerspectiveSyncSceneOptions {
+  planar::PerspectiveSceneOptions geometry;  // cameras, points, lenses (its motion, frames, noise unused)
+  std::vector<SyncCameraSpec> cameras;       // per camera clock (size = geometry.num_cameras; num_points unused)
+  double duration_s = 10.0;
+  SyncMotion motion = SyncMotion::kGeneric;
+  double noise_sigma_px = 0.0;
+  uint32_t seed = 1;
+};
+
+struct PerspectiveSyncScene {
+  io::Observations observations;            // each camera's frames on its own clock, with K and lens
+  TimeOffsetProblem problem;                // the same tracks
+  std::vector<camera::CameraModel> intrinsics;  // problem order
+  std::vector<double> true_offset_us;       // per camera: its clock minus camera 0's
+  planar::PerspectivePlanarSolution truth;  // at camera 0's stamps (utimes = camera 0's clock)
+  double tag_size = 0.0;                    // m (tag-corner points) or 0
+};
+
+PerspectiveSyncScene MakePerspectiveSyncScene(const PerspectiveSyncSceneOptions& options);
 
 // The motion at rig time T (s from the start): angle and planar translation.
 void SyncMotionAt(SyncMotion motion, double T, uint32_t seed, double* angle, Eigen::Vector2d* t);

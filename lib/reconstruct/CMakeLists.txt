@@ -1,10 +1,11 @@
 # The reconstruction service (docs/architecture.md §1): one part per stage, Reconstructor wires them.
 rigrecon_add_library(reconstruct
   SOURCES continuity.cc input_timeline.cc keyframes.cc sliding_window.cc solver_inputs.cc merge_policy.cc trajectory.cc
-          solve_worker.cc solve_queue.cc messages.cc result_json.cc clock_estimator.cc reconstructor.cc service.cc
+          solve_worker.cc solve_queue.cc messages.cc result_json.cc clock_estimator.cc clock_perspective.cc reconstructor.cc
+          service.cc
           camera_gate.cc
   DEPS rigrecon::sync rigrecon::bus rigrecon::config rigrecon::io rigrecon::common rigrecon::lcmtypes rigrecon::linalg
-       rigrecon::planar rigrecon::refplane rigrecon::timesync Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+       rigrecon::planar rigrecon::refplane rigrecon::timesync rigrecon::timesync_perspective Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 
 # The real solvers (lib/planar, lib/refplane) behind the solvers.h seam.
 rigrecon_add_library(reconstruct_solvers SOURCES real_solvers.cc

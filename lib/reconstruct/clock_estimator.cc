@@ -223,6 +223,7 @@ void ClockEstimator::Execute(ClockJob* job) {
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = cpu_ms();
   timesync::EstimateTimeOffsets(job->problem, job->options, &job->summary);
+  RefineClockJobInPerspective(job);  // only with job->perspective (docs/math.md §D.5)
   job->execute_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
   job->execute_cpu_ms = cpu_ms() - cpu0;
 }

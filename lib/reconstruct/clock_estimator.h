@@ -25,6 +25,8 @@
 // and it is re-estimated from the new ones. A seq that goes back (daemon restart) also drops the older samples
 // (the clock may have changed) without a provisional step. An estimate prepared before a jump is discarded.
 //
+// With intrinsics for every camera the job also carries the service's perspective motion and Execute refines the
+// estimate in the perspective model (clock_perspective.h, docs/math.md §D.5).
 // Pure bookkeeping plus the estimator call; no clock of its own, no locking (the loop thread calls everything
 // except Execute, which touches only the job).
 #pragma once
@@ -39,6 +41,7 @@
 
 #include "common/percentiles.h"
 #include "config/rig_config.h"
+#include "reconstruct/clock_perspective.h"
 #include "reconstruct/messages.h"
 #include "sync/frame_synchronizer.h"
 #include "timesync/time_offsets.h"
@@ -64,6 +67,10 @@ struct ClockJob {
   std::vector<int64_t> generation;         // per problem camera at Prepare (a jump increments it)
   timesync::TimeOffsetOptions options;
   timesync::TimeOffsetSummary summary;     // filled by Execute
+  // Set (AttachPerspectiveMotion) when the cameras have intrinsics and the service has a perspective rig estimate:
+  // Execute then refines the estimate in the perspective model (clock_perspective.h, docs/math.md §D.5).
+  std::optional<ClockPerspectiveInput> perspective;
+  timesync::TimeOffsetSummary subspace_summary;  // the §D.2 estimate when the perspective one replaced it
   double execute_ms = 0;                   // wall clock
   double execute_cpu_ms = 0;               // CPU clock of the thread that ran it
 };

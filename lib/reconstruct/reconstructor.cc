@@ -185,6 +185,10 @@ void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&
 void Reconstructor::EstimateClocks() {
   std::shared_ptr<ClockJob> job = clocks_.Prepare();
   if (!job) return;
+  planar::PlanarPipelineOptions calibrated;  // every camera's intrinsics: refined in the perspective model (§D.5)
+  if (UsePerspectiveWhereCalibrated(rig_cfg_, &calibrated))
+    AttachPerspectiveMotion(rig_.model, trajectory_.poses(), calibrated.intrinsics, rig_cfg_.reconstruct.clock.max_offset_us,
+                            job.get());
   queue_.Submit(SolveQueue::Lane::kClock, [job] { ClockEstimator::Execute(job.get()); },
                 [this, job] { CompleteClock(*job); });
 }

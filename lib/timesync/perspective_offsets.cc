@@ -164,7 +164,6 @@ void PerspectiveOffsetOptions::Check() const {
   if (!(stop_std_fraction > 0.0 && stop_std_fraction <= 1.0)) bad("stop_std_fraction must be in (0, 1]");
   if (!(max_offset_us > 0.0) || !std::isfinite(max_offset_us)) bad("max_offset_us must be positive");
   if (!(max_std_us > 0.0)) bad("max_std_us must be > 0");
-  if (!(min_observability > 0.0 && min_observability < 1.0)) bad("min_observability must be in (0, 1)");
   if (!(min_noise_sigma_px >= 0.0) || !std::isfinite(min_noise_sigma_px)) bad("min_noise_sigma_px must be >= 0");
   if (min_samples < 8) bad("min_samples must be >= 8");
   if (!(max_anchor_rms_px > 0.0)) bad("max_anchor_rms_px must be > 0");
@@ -399,7 +398,10 @@ bool RefineOffsetsInBundleAdjustment(const TimeOffsetProblem& problem,
     out.observability = std::isfinite(vf) && vf > 0.0 && Hdd[free] > 0.0 ? std::clamp(1.0 / (Hdd[free] * vf), 0.0, 1.0) : 0.0;
     (*offsets_us)[k] = out.offset_us;
     char buf[200];
-    if (!(out.observability >= options.min_observability) || !(out.std_us <= options.max_std_us)) {
+    // Only the std decides here: with free motion nodes the observability share is small for every motion (the
+    // nodes absorb most of an offset's information, measured 1e-4 with a 45 us std on the table rig); degenerate
+    // motion is judged by the start's scan (docs/math.md §D.5).
+    if (!(out.std_us <= options.max_std_us)) {
       std::snprintf(buf, sizeof buf,
                     "camera '%s': offset std %.3g us, observability %.3g (degenerate motion, docs/math.md §D.2)",
                     out.id.c_str(), out.std_us, out.observability);

@@ -93,9 +93,8 @@ struct PerspectiveOffsetOptions {
   // The alternation stops when every camera's offset changed by less than this fraction of its std. In (0, 1].
   double stop_std_fraction = 0.05;
   double max_offset_us = 200000.0;   // |offset| bound relative to the reference (OFFSET_OUT_OF_RANGE)
-  // A camera whose std exceeds this (µs) or whose observability is below min_observability is unobservable.
+  // A camera whose std exceeds this (µs) is unobservable (OFFSETS_UNOBSERVABLE).
   double max_std_us = 2000.0;
-  double min_observability = 1e-3;
   double min_noise_sigma_px = 1e-3;  // floor of the residual sigma used for the std, >= 0
   int min_samples = 20;              // samples (point images) per camera inside the motion's span, >= 8
   // The start's single-camera solve is accepted at most at this RMS (px; a local minimum is several px). > 0.
@@ -115,7 +114,8 @@ struct PerspectiveOffsetOptions {
 // camera whose clock the solution's utimes are on; e = 0 there). offsets_us (in: start, out: estimate) is camera
 // k's clock minus camera 0's (the reference), problem order; std of e_k - e_0 from the covariance. *summary: per
 // camera std (sigma sqrt([H^-1]_dd), H the Gauss-Newton matrix with the gauge of docs/math.md §D.3 held) and
-// observability (1 / (H_dd [H^-1]_dd)); status OK, OFFSETS_UNOBSERVABLE, OFFSET_OUT_OF_RANGE, TOO_FEW_POINTS (a
+// observability (1 / (H_dd [H^-1]_dd), reported only); status OK, OFFSETS_UNOBSERVABLE (std above max_std_us or
+// infinite: H singular), OFFSET_OUT_OF_RANGE, TOO_FEW_POINTS (a
 // camera without `min_samples` samples of the solution's points), TOO_SHORT_OVERLAP (fewer than 6 frames),
 // NUMERICAL_FAILURE. `intrinsics` in problem order. Never throws for any data.
 bool RefineOffsetsInBundleAdjustment(const TimeOffsetProblem& problem,

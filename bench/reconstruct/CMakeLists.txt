@@ -13,6 +13,6 @@ endif()
 if(RIGRECON_BUILD_BENCHMARKS AND RIGRECON_BUILD_TESTS)
   add_executable(reconstruct_clock_cost_bench clock_cost_bench.cc)
   target_link_libraries(reconstruct_clock_cost_bench PRIVATE rigrecon::build_options rigrecon::reconstruct_testing
-                        rigrecon::reconstruct_solvers CLI11::CLI11)
+                        rigrecon::reconstruct_solvers rigrecon::synth CLI11::CLI11)
   set_target_properties(reconstruct_clock_cost_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bench")
 endif()

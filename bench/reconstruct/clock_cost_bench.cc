@@ -3,7 +3,9 @@
 // Reconstructor in-process (every solve inline, as in replay) with the real solvers on the synthetic rig of
 // lib/reconstruct/testing, offsets not configured. Prints the planar per-window time, the per-estimate time and
 // the estimation's cost amortised per planar window (its total / the number of windows). Quoted in
-// bench/RESULTS.md.
+// bench/RESULTS.md. --rig table: rigrecon-synth's `table` preset (perspective cameras with intrinsics, untold
+// offsets) instead, where each estimate also runs the perspective refinement (docs/math.md §D.5): its part is
+// printed separately.
 #include <algorithm>
 #include <cstdio>
 #include <numeric>
@@ -15,6 +17,12 @@
 #include "reconstruct/reconstructor.h"
 #include "reconstruct/service.h"
 #include "reconstruct/testing/synthetic_rig.h"
+#include "reconstruct/testing/tag_events.h"
+#include "synth/rig_writer.h"
+#include "synth/scene.h"
+
+#include <filesystem>
+#include <unistd.h>
 
 namespace {
 
@@ -39,6 +47,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-points", max_points, "reconstruct.clock.max_points");
   app.add_option("--period-us", period_us, "reconstruct.clock.period_us");
   app.add_option("--history-us", history_us, "reconstruct.clock.history_us");
+  std::string rig_name = "affine";
+  app.add_option("--rig", rig_name, "affine (lib/reconstruct/testing) or table (rigrecon-synth preset, perspective)")
+      ->check(CLI::IsMember({"affine", "table"}));
   CLI11_PARSE(app, argc, argv);
   using namespace rigrecon::reconstruct;
   testing::SceneOptions so;
@@ -47,6 +58,23 @@ int main(int argc, char** argv) {
   so.clock_offset_us = {12'000, 45'333, -21'000, 58'000};
   const testing::SyntheticRig rig(so);
   rigrecon::config::RigConfig cfg = rig.Config(60, 10, /*configure_offsets=*/false);
+  std::vector<Event> events;
+  if (rig_name == "table") {
+    rigrecon::synth::SynthOptions to = rigrecon::synth::PresetOptions("table");
+    to.duration_s = seconds;
+    to.observation_noise_px = noise;
+    to.clock_offsets_us = so.clock_offset_us;
+    const std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / ("clock_cost_bench_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    rigrecon::synth::WriteRig(to, dir.string(), /*images=*/false);
+    cfg = rigrecon::config::LoadRigConfig((dir / "rig.yaml").string());
+    for (auto& c : cfg.cameras) c.clock_offset_us = 0;  // not told
+    events = testing::TagFrameEvents(rigrecon::io::ReadObservations((dir / "observations.json").string()), cfg);
+    std::filesystem::remove_all(dir);
+  } else {
+    for (const auto& e : rig.Events()) events.push_back({e.timestamp, e.channel, e.data});
+  }
   cfg.reconstruct.keyframe_history = 600;
   cfg.tags.reference_id.reset();  // planar only: the figure to compare with
   cfg.reconstruct.clock.max_points = max_points;
@@ -61,14 +89,12 @@ int main(int argc, char** argv) {
   ro.deterministic = true;
   Reconstructor rec(cfg, ro, solvers.planar.get(), nullptr, &sink, [&now] { return now; });
   rec.Attach(&router);
-  std::vector<Event> events;
-  for (const auto& e : rig.Events()) events.push_back({e.timestamp, e.channel, e.data});
   ReplayEvents(events, &router, &rec, &now);
   const ReconstructorStats& st = rec.stats();
   const ClockEstimator& clk = rec.clock_estimator();
   const auto windows = static_cast<double>(std::max<std::size_t>(1, st.solve_ms.size()));
-  std::printf("data: %.0f s, 4 cameras x 30 fps, noise %.2f px, F 60 S 10, clock max_points %d period %.1f s history %.1f s\n",
-              seconds, noise, max_points, static_cast<double>(period_us) * 1e-6, static_cast<double>(history_us) * 1e-6);
+  std::printf("data: %s rig, %.0f s, 4 cameras x 30 fps, noise %.2f px, F 60 S 10, clock max_points %d period %.1f s "
+              "history %.1f s\n", rig_name.c_str(), seconds, noise, max_points, static_cast<double>(period_us) * 1e-6, static_cast<double>(history_us) * 1e-6);
   std::printf("planar windows: %zu; per window wall p50 %.2f ms p99 %.2f ms, cpu p50 %.2f ms p99 %.2f ms, cpu total %.0f ms\n",
               st.solve_ms.size(), Pct(st.solve_ms, 50), Pct(st.solve_ms, 99), Pct(st.solve_cpu_ms, 50),
               Pct(st.solve_cpu_ms, 99), Sum(st.solve_cpu_ms));
@@ -80,6 +106,12 @@ int main(int argc, char** argv) {
   std::printf("estimation amortised per planar window: %.2f ms cpu = %.2fx the planar window's mean cpu %.2f ms\n",
               Sum(clk.all_estimate_cpu_ms()) / windows,
               Sum(clk.all_estimate_cpu_ms()) / std::max(1e-9, Sum(st.solve_cpu_ms)), Sum(st.solve_cpu_ms) / windows);
+  if (!clk.all_perspective_ms().empty())
+    std::printf("of which the perspective refinement (docs/math.md §D.5): %zu estimates, wall p50 %.1f ms p99 %.1f ms, "
+                "total %.0f ms = %.2fx the planar windows' wall total %.0f ms (per window %.2f ms)\n",
+                clk.all_perspective_ms().size(), Pct(clk.all_perspective_ms(), 50), Pct(clk.all_perspective_ms(), 99),
+                Sum(clk.all_perspective_ms()), Sum(clk.all_perspective_ms()) / std::max(1e-9, Sum(st.solve_ms)),
+                Sum(st.solve_ms), Sum(clk.all_perspective_ms()) / windows);
   const auto& last = sink.status.back();
   std::printf("final: clock state %s, offsets (vs cam0) %.0f %.0f %.0f us (truth %lld %lld %lld), trajectory RMS %.3f px\n",
               last.clock_state.c_str(), last.clock_offset_us[1] - last.clock_offset_us[0],

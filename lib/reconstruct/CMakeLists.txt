@@ -17,7 +17,7 @@ endif()
 
 # Test support (tests and benchmarks only): ground-truth scene, tag_frame_t streams and logs, an oracle planar solver.
 rigrecon_add_library(reconstruct_testing
-  SOURCES testing/synthetic_rig.cc
+  SOURCES testing/synthetic_rig.cc testing/tag_events.cc
   DEPS rigrecon::reconstruct rigrecon::io rigrecon::config rigrecon::lcmtypes LCM::lcm Eigen3::Eigen)
 
 rigrecon_add_test(reconstruct_continuity_test SOURCES continuity_test.cc DEPS rigrecon::reconstruct_testing)

@@ -235,6 +235,7 @@ ClockDecision ClockEstimator::Complete(const ClockJob& job, bool deterministic) 
   estimate_ms_.Add(deterministic ? 0.0 : job.execute_ms);
   all_estimate_ms_.push_back(job.execute_ms);
   all_estimate_cpu_ms_.push_back(job.execute_cpu_ms);
+  if (job.perspective) all_perspective_ms_.push_back(job.summary.total_ms - job.subspace_summary.total_ms);
   for (std::size_t i = 0; i < job.cameras.size(); ++i) {
     if (streams_[static_cast<std::size_t>(job.cameras[i])].generation != job.generation[i]) {
       d.note = "clock offsets: estimate discarded (a camera's clock jumped while it ran)";

@@ -124,6 +124,8 @@ class ClockEstimator {
   // Every estimate's wall / thread-CPU time (ms), in order (benchmarks).
   const std::vector<double>& all_estimate_ms() const { return all_estimate_ms_; }
   const std::vector<double>& all_estimate_cpu_ms() const { return all_estimate_cpu_ms_; }
+  // Of those, the perspective refinement's part (docs/math.md §D.5), wall ms, for the estimates that had one.
+  const std::vector<double>& all_perspective_ms() const { return all_perspective_ms_; }
 
  private:
   struct Frame {
@@ -151,7 +153,7 @@ class ClockEstimator {
   bool in_flight_ = false;
   int64_t estimates_ = 0, applied_ = 0, jumps_ = 0;
   RecentSamples estimate_ms_{64};
-  std::vector<double> all_estimate_ms_, all_estimate_cpu_ms_;
+  std::vector<double> all_estimate_ms_, all_estimate_cpu_ms_, all_perspective_ms_;
 };
 
 // The live estimate in the final result (planar::PlanarResult::clock_offsets, the batch tool's layout): per

@@ -264,12 +264,12 @@ bool RefineOffsetsInBundleAdjustment(const TimeOffsetProblem& problem,
           if (tau - d_us < curve->first_time() || tau - d_us > curve->last_time()) continue;
           if (!std::isfinite(smp.u) || !std::isfinite(smp.v)) continue;
           const int seg = curve->Segment(tau - d_us), lo = curve->Window(seg);
-          used[k].emplace_back(tau, seg);
-          auto* cost = new ceres::AutoDiffCostFunction<OffsetReprojection, 2, 3, 3, 3, 3, 3, 3, 1, 3, 3, 3>(
-              new OffsetReprojection(curve.get(), seg, tau, smp.u, smp.v, &intrinsics[k], st.R0[k]));
+          auto* functor = new OffsetReprojection(curve.get(), seg, tau, smp.u, smp.v, &intrinsics[k], st.R0[k]);
           std::vector<double*> blocks;
           for (int j = 0; j < MotionCurve::kWindow; ++j) blocks.push_back(st.pose[static_cast<std::size_t>(lo + j)].data());
           blocks.insert(blocks.end(), {&st.d_ms[k], st.dw[k].data(), st.C[k].data(), s});
+          used[k].emplace_back(tau, seg);
+          auto* cost = new ceres::AutoDiffCostFunction<OffsetReprojection, 2, 3, 3, 3, 3, 3, 3, 1, 3, 3, 3>(functor);
           cp->AddResidualBlock(cost, nullptr, blocks);
           ++samples[k];
           used_point[static_cast<std::size_t>(it->second)] = true;
@@ -664,9 +664,33 @@ std::string PerspectiveOffsetSummary::BriefReport() const {
   return s;
 }
 
-bool EstimatePerspectiveOffsets(const io::Observations& obs, const PerspectiveOffsetOptions& options,
-                                const planar::PlanarPipelineOptions& solve,
-                                PerspectiveOffsetSummary* summary, io::Observations* synchronised) {
+namespace {
+
+// One camera's tracks as observations (its frames by utime), for the single-camera solve of the start.
+io::Observations CameraObservations(const CameraTracks& tracks, const camera::CameraModel& intr) {
+  io::Observations obs;
+  obs.cameras.push_back({tracks.id, intr.image_size[0], intr.image_size[1],
+                         Eigen::Vector4d(intr.K[0], intr.K[1], intr.K[2], intr.K[3]), intr.distortion});
+  std::map<int64_t, io::ObservationFrame> frames;
+  for (const PointTrack& pt : tracks.points)
+    for (const TrackSample& smp : pt.samples) {
+      io::ObservationFrame& f = frames[smp.utime];
+      f.utime = smp.utime;
+      f.camera = tracks.id;
+      f.points[pt.id] = Eigen::Vector2d(smp.u, smp.v);
+    }
+  for (auto& [u, f] : frames) obs.frames.push_back(std::move(f));
+  return obs;
+}
+
+}  // namespace
+
+bool EstimatePerspectiveOffsetsFromTracks(const TimeOffsetProblem& problem,
+                                          const std::vector<camera::CameraModel>& intrinsics,
+                                          const PerspectiveOffsetOptions& options,
+                                          const planar::PlanarPipelineOptions& solve,
+                                          PerspectiveOffsetSummary* summary, std::vector<double>* offsets_out,
+                                          planar::PerspectivePlanarSolution* solution_out) {
   const auto t0 = Clock::now();
   *summary = PerspectiveOffsetSummary{};
   TimeOffsetSummary& res = summary->offsets;
@@ -677,15 +701,9 @@ bool EstimatePerspectiveOffsets(const io::Observations& obs, const PerspectiveOf
     summary->total_ms = MsSince(t0);
     return false;
   };
-  const TimeOffsetProblem problem = ProblemFromObservations(obs);  // throws for inconsistent observations
   const std::size_t K = problem.cameras.size();
-  if (K < 2) return fail(TimeOffsetStatus::kInvalidInput, "fewer than 2 cameras with frames");
-  std::vector<camera::CameraModel> intrinsics;
-  for (const auto& c : problem.cameras) {
-    const auto it = solve.intrinsics.find(c.id);
-    if (it == solve.intrinsics.end()) return fail(TimeOffsetStatus::kInvalidInput, "camera '" + c.id + "' has no K");
-    intrinsics.push_back(it->second);
-  }
+  if (K < 2 || intrinsics.size() != K)
+    return fail(TimeOffsetStatus::kInvalidInput, "fewer than 2 cameras with frames, or intrinsics for not every one");
   planar::PlanarPipelineOptions persp = solve;
   persp.camera_model = planar::PlanarCameraModel::kPerspective;
 
@@ -717,10 +735,7 @@ bool EstimatePerspectiveOffsets(const io::Observations& obs, const PerspectiveOf
   std::string why;
   bool found = false;
   for (const std::size_t cand : order) {
-    io::Observations alone;
-    alone.cameras.push_back(*obs.FindCamera(problem.cameras[cand].id));
-    for (const auto& f : obs.frames)
-      if (f.camera == alone.cameras[0].id) alone.frames.push_back(f);
+    const io::Observations alone = CameraObservations(problem.cameras[cand], intrinsics[cand]);
     const planar::PlanarProblemBuild build = planar::BuildPlanarProblem(alone);
     const std::string what = "camera '" + alone.cameras[0].id + "' alone: ";
     if (!build.ok) {
@@ -788,13 +803,54 @@ bool EstimatePerspectiveOffsets(const io::Observations& obs, const PerspectiveOf
   summary->start_ms = st.total_ms = MsSince(t_start);
   if (!st.IsOk()) return start_fail(st.status, st.message);
 
-  // 2. The joint adjustment from the start (motion on the anchor's clock), then rounds of synchronise ->
-  //    warm-started perspective solve -> adjustment on the reference's clock until the offsets stay put.
-  planar::PerspectivePlanarSolution solution = std::move(start);
-  std::size_t clock_camera = anchor;
-  for (int round = 0; round < options.max_rounds; ++round) {
+  // 2. The joint adjustment from the start (motion on the anchor's clock).
+  summary->anchor = static_cast<int>(anchor);
+  RefineOffsetsInBundleAdjustment(problem, intrinsics, options, static_cast<int>(anchor), &start, &offsets, &res);
+  summary->offsets_ms += res.total_ms;
+  summary->rounds = 1;
+  res.rounds = 1;
+  res.start_ms = summary->start_ms;
+  summary->total_ms = MsSince(t0);
+  *offsets_out = offsets;
+  *solution_out = std::move(start);
+  return res.IsOk();
+}
+
+bool EstimatePerspectiveOffsets(const io::Observations& obs, const PerspectiveOffsetOptions& options,
+                                const planar::PlanarPipelineOptions& solve,
+                                PerspectiveOffsetSummary* summary, io::Observations* synchronised) {
+  const auto t0 = Clock::now();
+  *summary = PerspectiveOffsetSummary{};
+  TimeOffsetSummary& res = summary->offsets;
+  const TimeOffsetProblem problem = ProblemFromObservations(obs);  // throws for inconsistent observations
+  const std::size_t K = problem.cameras.size();
+  std::vector<camera::CameraModel> intrinsics;
+  for (const auto& c : problem.cameras) {
+    const auto it = solve.intrinsics.find(c.id);
+    if (it == solve.intrinsics.end()) {
+      res.status = TimeOffsetStatus::kInvalidInput;
+      res.message = "camera '" + c.id + "' has no K";
+      return false;
+    }
+    intrinsics.push_back(it->second);
+  }
+  planar::PlanarPipelineOptions persp = solve;
+  persp.camera_model = planar::PlanarCameraModel::kPerspective;
+  std::vector<double> offsets;
+  planar::PerspectivePlanarSolution solution;
+  std::vector<camera::CameraModel> unused;
+  // 1.-2. The start and the adjustment on the anchor's clock.
+  if (!EstimatePerspectiveOffsetsFromTracks(problem, intrinsics, options, solve, summary, &offsets, &solution)) {
+    summary->total_ms = MsSince(t0);
+    return false;
+  }
+  summary->max_change_over_std.push_back(0.0);
+  std::size_t clock_camera = static_cast<std::size_t>(summary->anchor);  // the solution's clock
+  // 3. Rounds of synchronise -> warm-started perspective solve -> adjustment on the reference's clock until the
+  //    offsets stay put.
+  for (int round = 1; round < options.max_rounds; ++round) {
     summary->rounds = round + 1;
-    if (round > 0) {
+    {
       const auto ts = Clock::now();
       const io::Observations sync = SynchroniseObservations(obs, offsets);
       const planar::PlanarProblemBuild b = planar::BuildPlanarProblem(sync);
@@ -829,7 +885,7 @@ bool EstimatePerspectiveOffsets(const io::Observations& obs, const PerspectiveOf
       return false;
     }
     offsets = next;
-    if (round > 0 && change < options.stop_std_fraction) break;
+    if (change < options.stop_std_fraction) break;
   }
   res.start_ms = summary->start_ms;
   *synchronised = SynchroniseObservations(obs, offsets);

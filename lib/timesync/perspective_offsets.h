@@ -156,15 +156,28 @@ TimeOffsetProblem UndistortedProblem(const TimeOffsetProblem& problem,
 struct PerspectiveOffsetSummary {
   TimeOffsetSummary start;    // the start: the anchor camera's motion and ScanOffset (offsets; std not set)
   TimeOffsetSummary offsets;  // the final perspective estimate (status, per camera offset / std)
-  int rounds = 0;             // alternations run
+  int anchor = 0;             // the camera (problem order) alone solved for the start: the start's clock
+  int rounds = 0;             // adjustments run (the first on the anchor's clock, then on the reference's)
   std::vector<double> max_change_over_std;  // per round: max over cameras of |change| / std
   double start_ms = 0.0, solve_ms = 0.0, offsets_ms = 0.0, total_ms = 0.0;
   bool IsOk() const { return offsets.IsOk(); }
   std::string BriefReport() const;
 };
 
-// Batch (docs/math.md §D.5): the affine start on undistorted tracks, then `options.max_rounds` alternations of
-// synchronise -> SolvePlanarWindow (`solve`: perspective, warm-started from the previous round) -> offsets.
+// The start and the first adjustment from raw tracks (docs/math.md §D.5; the live service's estimate and the batch
+// driver's first step): one camera alone solved (`solve`: tag size; every camera's intrinsics in `intrinsics`,
+// problem order), every other camera scanned against its motion, then RefineOffsetsInBundleAdjustment on the anchor's
+// clock. *offsets_out: camera k's clock minus camera 0's; *solution_out: the adjusted solution on the anchor's clock
+// (summary->anchor). Returns summary->IsOk(). Never throws for any data.
+bool EstimatePerspectiveOffsetsFromTracks(const TimeOffsetProblem& problem,
+                                          const std::vector<camera::CameraModel>& intrinsics,
+                                          const PerspectiveOffsetOptions& options,
+                                          const planar::PlanarPipelineOptions& solve,
+                                          PerspectiveOffsetSummary* summary, std::vector<double>* offsets_out,
+                                          planar::PerspectivePlanarSolution* solution_out);
+
+// Batch (docs/math.md §D.5): EstimatePerspectiveOffsetsFromTracks, then up to `options.max_rounds` - 1 rounds of
+// synchronise -> SolvePlanarWindow (`solve`: perspective, warm-started from the last adjustment) -> adjustment.
 // Every camera of `obs` with frames needs K (solve.intrinsics by id). When OK, *synchronised is obs synchronised
 // with the final offsets. Returns summary->IsOk(). Throws InputError only for inconsistent observations.
 bool EstimatePerspectiveOffsets(const io::Observations& obs, const PerspectiveOffsetOptions& options,

@@ -59,19 +59,19 @@ int main(int argc, char** argv) {
   const testing::SyntheticRig rig(so);
   rigrecon::config::RigConfig cfg = rig.Config(60, 10, /*configure_offsets=*/false);
   std::vector<Event> events;
+  std::filesystem::path table_dir;  // removed at the end (the rig's checks read the calibration files)
   if (rig_name == "table") {
     rigrecon::synth::SynthOptions to = rigrecon::synth::PresetOptions("table");
     to.duration_s = seconds;
     to.observation_noise_px = noise;
     to.clock_offsets_us = so.clock_offset_us;
-    const std::filesystem::path dir =
+    const std::filesystem::path dir = table_dir =
         std::filesystem::temp_directory_path() / ("clock_cost_bench_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     rigrecon::synth::WriteRig(to, dir.string(), /*images=*/false);
     cfg = rigrecon::config::LoadRigConfig((dir / "rig.yaml").string());
     for (auto& c : cfg.cameras) c.clock_offset_us = 0;  // not told
     events = testing::TagFrameEvents(rigrecon::io::ReadObservations((dir / "observations.json").string()), cfg);
-    std::filesystem::remove_all(dir);
   } else {
     for (const auto& e : rig.Events()) events.push_back({e.timestamp, e.channel, e.data});
   }
@@ -119,5 +119,6 @@ int main(int argc, char** argv) {
               static_cast<long long>(so.clock_offset_us[1] - so.clock_offset_us[0]),
               static_cast<long long>(so.clock_offset_us[2] - so.clock_offset_us[0]),
               static_cast<long long>(so.clock_offset_us[3] - so.clock_offset_us[0]), rec.RigEstimate().rms_px);
+  if (!table_dir.empty()) std::filesystem::remove_all(table_dir);
   return 0;
 }

@@ -17,6 +17,7 @@
 
 #include "common/check.h"
 #include "planar/perspective_eval.h"
+#include "planar/perspective_projection.h"
 
 namespace rigrecon::planar {
 namespace {
@@ -35,17 +36,8 @@ struct PerspectiveReprojection {
       : u_(u), v_(v), intr_(intr), R0_(R0) {}
   template <typename T>
   bool operator()(const T* pose, const T* dw, const T* C, const T* s, T* r) const {
-    using std::cos;
-    using std::sin;
-    const T c = cos(pose[0]), sn = sin(pose[0]);
-    const T Xr[3] = {c * s[0] - sn * s[1] + pose[1] - C[0], sn * s[0] + c * s[1] + pose[2] - C[1], s[2] - C[2]};
-    T y[3];
-    ceres::AngleAxisRotatePoint(dw, Xr, y);
-    T Xc[3];
-    for (int i = 0; i < 3; ++i) Xc[i] = R0_(i, 0) * y[0] + R0_(i, 1) * y[1] + R0_(i, 2) * y[2];
-    if (!(Xc[2] > T(0.0))) return false;
     T uv[2];
-    camera::ProjectToPixel(*intr_, Xc, uv);
+    if (!ProjectPlanarPoint(pose[0], pose[1], pose[2], dw, C, s, R0_, *intr_, uv)) return false;
     r[0] = uv[0] - u_;
     r[1] = uv[1] - v_;
     return true;

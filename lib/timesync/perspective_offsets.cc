@@ -14,6 +14,7 @@
 #include <ceres/rotation.h>
 
 #include "common/check.h"
+#include "planar/perspective_projection.h"
 #include "planar/perspective_window.h"
 #include "timesync/synchronise.h"
 
@@ -24,9 +25,8 @@ using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 // Residual of one raw sample of camera k (docs/math.md §D.5), pixels: the motion at reference time tau - d
-// through the curve's window of 6 motion nodes,
-//   (al, t) = sum_j c_j(tau - d) P_j;  X = R(e3, al) s + (t, 0);  X_c = R0 Exp(dw) (X - C);
-//   r = K distort(X_c[0:2] / X_c[2]) - u.
+// through the curve's window of 6 motion nodes, (al, t) = sum_j c_j(tau - d) P_j, then
+// planar::ProjectPlanarPoint (perspective_projection.h) minus the sample.
 // Blocks: 6 node poses (al, t1, t2), d (1, ms), dw (3, rotation increment in rig coordinates right of R0), C (3,
 // centre), s (3, point). The segment is fixed when the problem is built (a time that leaves it extrapolates the
 // segment's cubic; the problem is rebuilt until no sample changes segment).
@@ -37,23 +37,14 @@ struct OffsetReprojection {
   template <typename T>
   bool operator()(const T* p0, const T* p1, const T* p2, const T* p3, const T* p4, const T* p5, const T* d,
                   const T* dw, const T* C, const T* s, T* r) const {
-    using std::cos;
-    using std::sin;
     const T* p[MotionCurve::kWindow] = {p0, p1, p2, p3, p4, p5};
     T c[MotionCurve::kWindow];
     curve_->Coefficients(seg_, T(tau_) - T(1000.0) * d[0], c);
     T m[3] = {T(0.0), T(0.0), T(0.0)};
     for (int j = 0; j < MotionCurve::kWindow; ++j)
       for (int i = 0; i < 3; ++i) m[i] += c[j] * p[j][i];
-    const T ca = cos(m[0]), sa = sin(m[0]);
-    const T Xr[3] = {ca * s[0] - sa * s[1] + m[1] - C[0], sa * s[0] + ca * s[1] + m[2] - C[1], s[2] - C[2]};
-    T y[3];
-    ceres::AngleAxisRotatePoint(dw, Xr, y);
-    T Xc[3];
-    for (int i = 0; i < 3; ++i) Xc[i] = R0_(i, 0) * y[0] + R0_(i, 1) * y[1] + R0_(i, 2) * y[2];
-    if (!(Xc[2] > T(0.0))) return false;
     T uv[2];
-    camera::ProjectToPixel(*intr_, Xc, uv);
+    if (!planar::ProjectPlanarPoint(m[0], m[1], m[2], dw, C, s, R0_, *intr_, uv)) return false;
     r[0] = uv[0] - u_;
     r[1] = uv[1] - v_;
     return true;

@@ -28,6 +28,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The renderer's truth resampled at the estimate's published frames (as tools/demo_truth.py does), in metres.
+planar::PerspectivePlanarSolution TruthAtPublishedFrames(const synth::SynthOptions& so, const fs::path& dir,
+                                                         const planar::PlanarResult& estimate) {
+  const synth::Scene scene = synth::BuildScene(so);
+  io::GroundTruth gt = io::ReadGroundTruth((dir / "groundtruth.json").string());
+  gt.object_frames.clear();
+  for (int64_t u : estimate.solution.utimes) {
+    const synth::ObjectPose p = scene.PoseAt(u);
+    gt.object_frames.push_back({u, p.angle, p.t, p.T_world_object().matrix()});
+  }
+  return planar::TruthToPerspectiveSolution(gt);
+}
+
 TEST(PerspectiveService, TableRigReplayGivesAPerspectiveEstimateOfEveryCamera) {
   synth::SynthOptions so = synth::PresetOptions("table");
   so.duration_s = 6;
@@ -79,21 +92,13 @@ TEST(PerspectiveService, TableRigReplayGivesAPerspectiveEstimateOfEveryCamera) {
   EXPECT_GE(warm, ok_messages - 2);  // after the first window (and possibly a re-anchor) the warm start is enough
 
   // Against the truth, resampled at the published frames (as tools/demo_truth.py does), in metres.
-  const synth::Scene scene = synth::BuildScene(so);
-  io::GroundTruth gt = io::ReadGroundTruth((dir / "groundtruth.json").string());
-  gt.object_frames.clear();
-  for (int64_t u : estimate.solution.utimes) {
-    const synth::ObjectPose p = scene.PoseAt(u);
-    gt.object_frames.push_back({u, p.angle, p.t, p.T_world_object().matrix()});
-  }
+  const planar::PerspectivePlanarSolution truth = TruthAtPublishedFrames(so, dir, estimate);
   planar::PerspectivePlanarSolution est;
   std::vector<camera::CameraModel> intrinsics;
   ASSERT_TRUE(planar::ToPerspectiveSolution(estimate.solution, &est, &intrinsics));
-  const planar::PerspectiveErrors e =
-      planar::EvaluatePerspectiveSolution(est, planar::TruthToPerspectiveSolution(gt), /*fixed_scale=*/true);
+  const planar::PerspectiveErrors e = planar::EvaluatePerspectiveSolution(est, truth, /*fixed_scale=*/true);
   ASSERT_TRUE(e.valid) << e.message;
-  const planar::PerspectiveErrors fitted =
-      planar::EvaluatePerspectiveSolution(est, planar::TruthToPerspectiveSolution(gt), /*fixed_scale=*/false);
+  const planar::PerspectiveErrors fitted = planar::EvaluatePerspectiveSolution(est, truth, /*fixed_scale=*/false);
   std::printf("fitted scale %.6f (tag size %.3f m); fitted: position max %.1f mm\n", fitted.scale, cfg.tags.object_tag_size,
               1000 * fitted.camera_position_max);
   std::printf("table rig, sigma 0.2 px: %d frames; cameras: orientation max %.3f deg, position max %.1f mm; "
@@ -156,18 +161,11 @@ TEST(PerspectiveService, TableRigWithUntoldClockOffsets) {
   std::printf("%s\n", estimate.BriefReport().c_str());
   EXPECT_LE(worst, 1000.0);
   ASSERT_TRUE(estimate.ok()) << estimate.message;
-  const synth::Scene scene = synth::BuildScene(so);
-  io::GroundTruth gt = io::ReadGroundTruth((dir / "groundtruth.json").string());
-  gt.object_frames.clear();
-  for (int64_t u : estimate.solution.utimes) {
-    const synth::ObjectPose p = scene.PoseAt(u);
-    gt.object_frames.push_back({u, p.angle, p.t, p.T_world_object().matrix()});
-  }
   planar::PerspectivePlanarSolution est;
   std::vector<camera::CameraModel> intrinsics;
   ASSERT_TRUE(planar::ToPerspectiveSolution(estimate.solution, &est, &intrinsics));
   const planar::PerspectiveErrors e =
-      planar::EvaluatePerspectiveSolution(est, planar::TruthToPerspectiveSolution(gt), /*fixed_scale=*/true);
+      planar::EvaluatePerspectiveSolution(est, TruthAtPublishedFrames(so, dir, estimate), /*fixed_scale=*/true);
   ASSERT_TRUE(e.valid) << e.message;
   std::printf("untold offsets: %d frames; cameras: orientation max %.3f deg, position max %.1f mm; trajectory RMS "
               "%.1f mm; reprojection RMS %.3f px\n", e.num_frames, e.camera_orientation_max_deg,

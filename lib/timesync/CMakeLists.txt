@@ -22,5 +22,7 @@ if(TARGET rigrecon::synth)
 endif()
 rigrecon_add_test(perspective_offsets_test SOURCES perspective_offsets_test.cc
   DEPS rigrecon::timesync_perspective rigrecon::timesync_scene)
+# nosan: 20 seeds x 10 s take ~2 min in Release; the same code runs under ASan in perspective_offsets_test and
+# timesync_cli_test.
 rigrecon_add_test(perspective_offsets_noise_test SOURCES perspective_offsets_noise_test.cc
-  DEPS rigrecon::timesync_perspective rigrecon::timesync_scene LABELS slow)
+  DEPS rigrecon::timesync_perspective rigrecon::timesync_scene LABELS slow nosan)

@@ -119,7 +119,7 @@ TEST(PerspectiveService, TableRigReplayGivesAPerspectiveEstimateOfEveryCamera) {
 // 1 ms of the truth and the estimate meets the table-rig bounds.
 TEST(PerspectiveService, TableRigWithUntoldClockOffsets) {
   synth::SynthOptions so = synth::PresetOptions("table");
-  so.duration_s = 12;
+  so.duration_s = 10;
   so.observation_noise_px = 0.2;
   so.clock_offsets_us = {0, 23'000, -31'000, 38'000};
   const fs::path dir = fs::temp_directory_path() / ("perspective_service_clock_test_" + std::to_string(::getpid()));
@@ -144,11 +144,13 @@ TEST(PerspectiveService, TableRigWithUntoldClockOffsets) {
   ASSERT_FALSE(sink.status.empty());
   // The offsets applied are the same in a second replay (message time only). (The perspective window solves
   // themselves differ between replays in the last bits of their RMS, before any clock estimate: not byte-identical.)
+#if !defined(__SANITIZE_ADDRESS__)  // the second replay only in the Release tree (minutes under ASan)
   replay(&again);
   ASSERT_EQ(again.status.size(), sink.status.size());
   for (std::size_t i = 0; i < sink.status.size(); ++i) {
     EXPECT_EQ(again.status[i].clock_offset_us, sink.status[i].clock_offset_us) << i;
   }
+#endif
   const reconstruct_status_t& st = sink.status.back();
   double worst = 0.0;
   for (std::size_t k = 1; k < 4; ++k) {

@@ -363,8 +363,11 @@ std::vector<KalibrCamera> ReadKalibrCamchain(const std::string& path) {
       r.Fail(f + "distortion_model", "'" + dm + "' is not supported (radtan, equidistant, none)");
     }
     const std::vector<double> res = r.List(r.Required(n, "resolution", f + "resolution"), f + "resolution");
-    if (res.size() != 2 || res[0] <= 0 || res[1] <= 0 || res[0] != std::floor(res[0]) || res[1] != std::floor(res[1])) {
-      r.Fail(f + "resolution", "expected [width, height], positive integers");
+    // Bounded before the cast to int (a fuzzed 4e98 was undefined behaviour there).
+    if (res.size() != 2 || !(res[0] >= 1 && res[0] <= kMaxCalibrationImageSide) ||
+        !(res[1] >= 1 && res[1] <= kMaxCalibrationImageSide) || res[0] != std::floor(res[0]) ||
+        res[1] != std::floor(res[1])) {
+      r.Fail(f + "resolution", "expected [width, height], integers in 1.." + std::to_string(kMaxCalibrationImageSide));
     }
     cam.model.image_size = {static_cast<int>(res[0]), static_cast<int>(res[1])};
     if (Reader::Has(n, "T_cn_cnm1")) {

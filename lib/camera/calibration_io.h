@@ -20,6 +20,8 @@ namespace rigrecon::camera {
 
 // rigrecon pixel coordinate minus the calibration files' (OpenCV's, ROS's, Kalibr's) pixel coordinate.
 inline constexpr double kFilePixelOffset = 0.5;
+// Largest image side a calibration file may declare (io::kMaxImageSide, the observations reader's bound).
+inline constexpr int kMaxCalibrationImageSide = 16384;
 
 enum class CalibrationFormat { kOpenCv, kRosCameraInfo, kKalibrCamchain };
 const char* CalibrationFormatName(CalibrationFormat format);  // "opencv", "ros", "kalibr"

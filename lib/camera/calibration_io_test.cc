@@ -227,6 +227,11 @@ TEST(CalibrationErrors, NameTheFileAndTheField) {
       {"camera_matrix: [500, 0, 320, 0, 500, 240, 0, 0, 1]\ndistortion_coefficients: [-200, 0, 0, 0]\n",
        "the model folds back"},
       {"camera_matrix: [500, 0, 320\n", "invalid YAML"},
+      // Found by fuzz_calibration (fuzz/corpus/fuzz_calibration/kalibr_resolution_4e98): a resolution beyond int
+      // reached static_cast<int> (undefined behaviour) before it was bounded.
+      {"cam0:\n  camera_model: pinhole\n  intrinsics: [500, 500, 320, 240]\n  distortion_model: none\n"
+       "  resolution: [640, 422222222222222222222222222222222222222222222222222222222222222222222222222222222222222]\n",
+       "cam0.resolution: expected [width, height], integers in 1..16384"},
   };
   for (const Case& c : cases) {
     const std::string path = TempPath("broken.yaml");

@@ -6,8 +6,10 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <span>
 #include <sstream>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
@@ -50,26 +52,55 @@ struct PerspectiveReprojection {
 constexpr std::string_view kMetres = "m", kArbitrary = "arbitrary";
 
 // The parameters of a bundle adjustment, copied out of / back into a solution.
+// Every parameter block lives in one buffer, in a fixed order (poses, then every camera's dw, then every C, then
+// the points camera by camera), so that Ceres' ordering groups — sets of double*, iterated by address — list
+// the blocks in that order whatever the heap looked like: the elimination order, and so every bit of the
+// solution, is the same in every run (a --replay is bit-identical, docs/architecture.md). Move-only: the spans
+// point into `blocks`.
 struct BaState {
-  std::vector<std::array<double, 3>> pose;               // F
-  std::vector<Eigen::Matrix3d> R0;                       // K
-  std::vector<std::array<double, 3>> dw, C;              // K
-  std::vector<std::vector<std::array<double, 3>>> S;     // K x N_k
+  using Block = std::array<double, 3>;
+  std::vector<Block> blocks;
+  std::span<Block> pose;                    // F
+  std::vector<Eigen::Matrix3d> R0;          // K
+  std::span<Block> dw, C;                   // K
+  std::vector<std::span<Block>> S;          // K x N_k
+
+  BaState() = default;
+  BaState(BaState&&) = default;             // a moved vector keeps its buffer: the spans stay valid
+  BaState(const BaState&) = delete;
+  BaState& operator=(const BaState&) = delete;
 };
 
 BaState ToState(const PerspectivePlanarSolution& sol) {
   BaState st;
-  const Eigen::Index F = sol.angle.size();
-  for (Eigen::Index f = 0; f < F; ++f) st.pose.push_back({sol.angle[f], sol.t(0, f), sol.t(1, f)});
-  for (const auto& c : sol.cameras) {
+  const std::size_t F = static_cast<std::size_t>(sol.angle.size()), K = sol.cameras.size();
+  std::size_t total = F + 2 * K;
+  for (const auto& c : sol.cameras) total += static_cast<std::size_t>(c.points.cols());
+  st.blocks.resize(total);
+  std::size_t next = 0;
+  const auto take = [&](std::size_t n) {
+    std::span<BaState::Block> out(st.blocks.data() + next, n);
+    next += n;
+    return out;
+  };
+  st.pose = take(F);
+  st.dw = take(K);
+  st.C = take(K);
+  for (std::size_t f = 0; f < F; ++f) {
+    const auto fi = static_cast<Eigen::Index>(f);
+    st.pose[f] = {sol.angle[fi], sol.t(0, fi), sol.t(1, fi)};
+  }
+  for (std::size_t k = 0; k < K; ++k) {
+    const auto& c = sol.cameras[k];
     const Eigen::Matrix3d R = c.T_camera_rig.topLeftCorner<3, 3>();
     const Eigen::Vector3d C = -R.transpose() * c.T_camera_rig.topRightCorner<3, 1>();
     st.R0.push_back(R);
-    st.dw.push_back({0.0, 0.0, 0.0});
-    st.C.push_back({C.x(), C.y(), C.z()});
-    std::vector<std::array<double, 3>> pts;
-    for (Eigen::Index n = 0; n < c.points.cols(); ++n) pts.push_back({c.points(0, n), c.points(1, n), c.points(2, n)});
-    st.S.push_back(std::move(pts));
+    st.dw[k] = {0.0, 0.0, 0.0};
+    st.C[k] = {C.x(), C.y(), C.z()};
+    std::span<BaState::Block> pts = take(static_cast<std::size_t>(c.points.cols()));
+    for (Eigen::Index n = 0; n < c.points.cols(); ++n)
+      pts[static_cast<std::size_t>(n)] = {c.points(0, n), c.points(1, n), c.points(2, n)};
+    st.S.push_back(pts);
   }
   return st;
 }

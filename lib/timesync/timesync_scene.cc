@@ -45,6 +45,41 @@ SyncSceneOptions SyncRig(const std::vector<int64_t>& clock_offsets_us, const std
   return o;
 }
 
+namespace {
+
+// One camera's frames at its own exposure times: integer stamps, the exposure exactly stamp - offset (rig time
+// `start` + exposure); `motion(exposure_us, &angle, &t)` gives the object's pose, `project(X)` the pixel of a
+// rig-frame point. The random draws come in a fixed order (each frame's drop, then its points' noise) from the
+// caller's generator and distributions, so a scene depends only on its seed.
+template <class Motion, class Project>
+void RenderCameraFrames(const SyncCameraSpec& spec, const std::string& id, const std::vector<std::string>& point_ids,
+                        const Eigen::Matrix3Xd& points, int64_t start, double duration_s, double noise_sigma_px,
+                        std::mt19937& rng, std::normal_distribution<double>& gauss,
+                        std::uniform_real_distribution<double>& uni, Motion motion, Project project,
+                        std::vector<io::ObservationFrame>* frames) {
+  for (int f = 0;; ++f) {
+    const auto exposure = static_cast<int64_t>(std::llround((f + spec.phase_frames) / spec.fps * 1e6));
+    if (exposure > static_cast<int64_t>(duration_s * 1e6)) break;
+    const bool drop = spec.drop_fraction > 0 && uni(rng) < spec.drop_fraction;
+    double angle;
+    Eigen::Vector2d t;
+    motion(exposure, &angle, &t);
+    io::ObservationFrame fr;
+    fr.camera = id;
+    fr.utime = start + exposure + spec.clock_offset_us;
+    for (Eigen::Index n = 0; n < points.cols(); ++n) {
+      Eigen::Vector3d X = points.col(n);
+      X.head<2>() = planar::PlanarRotation(angle) * X.head<2>() + t;
+      Eigen::Vector2d uv = project(X);
+      if (noise_sigma_px > 0) uv += noise_sigma_px * Eigen::Vector2d(gauss(rng), gauss(rng));
+      fr.points[point_ids[static_cast<std::size_t>(n)]] = uv;
+    }
+    if (!drop) frames->push_back(std::move(fr));
+  }
+}
+
+}  // namespace
+
 SyncScene MakeSyncScene(const SyncSceneOptions& o) {
   RIGRECON_CHECK(!o.cameras.empty());
   const int K = static_cast<int>(o.cameras.size());
@@ -68,26 +103,13 @@ SyncScene MakeSyncScene(const SyncSceneOptions& o) {
     info.height = geometry.height;
     scene.observations.cameras.push_back(info);
     scene.true_offset_us.push_back(static_cast<double>(spec.clock_offset_us - o.cameras[0].clock_offset_us));
-    for (int f = 0;; ++f) {
-      // Integer stamps; the exposure time is exactly stamp - offset.
-      const auto exposure = static_cast<int64_t>(std::llround((f + spec.phase_frames) / spec.fps * 1e6));
-      if (exposure > static_cast<int64_t>(o.duration_s * 1e6)) break;
-      const bool drop = spec.drop_fraction > 0 && uni(rng) < spec.drop_fraction;
-      double angle;
-      Eigen::Vector2d t;
-      SyncMotionAt(o.motion, static_cast<double>(exposure) * 1e-6, o.seed, &angle, &t);
-      io::ObservationFrame fr;
-      fr.camera = cam.id;
-      fr.utime = start + exposure + spec.clock_offset_us;
-      for (Eigen::Index n = 0; n < cam.points.cols(); ++n) {
-        Eigen::Vector3d X = cam.points.col(n);
-        X.head<2>() = planar::PlanarRotation(angle) * X.head<2>() + t;
-        Eigen::Vector2d uv = cam.P.leftCols<3>() * X + cam.P.col(3);
-        if (o.noise_sigma_px > 0) uv += o.noise_sigma_px * Eigen::Vector2d(gauss(rng), gauss(rng));
-        fr.points[cam.point_ids[static_cast<std::size_t>(n)]] = uv;
-      }
-      if (!drop) scene.observations.frames.push_back(std::move(fr));
-    }
+    RenderCameraFrames(
+        spec, cam.id, cam.point_ids, cam.points, start, o.duration_s, o.noise_sigma_px, rng, gauss, uni,
+        [&](int64_t exposure, double* angle, Eigen::Vector2d* t) {
+          SyncMotionAt(o.motion, static_cast<double>(exposure) * 1e-6, o.seed, angle, t);
+        },
+        [&](const Eigen::Vector3d& X) -> Eigen::Vector2d { return cam.P.leftCols<3>() * X + cam.P.col(3); },
+        &scene.observations.frames);
   }
   scene.problem = ProblemFromObservations(scene.observations);
   // Truth at camera 0's stamps.
@@ -140,26 +162,12 @@ PerspectiveSyncScene MakePerspectiveSyncScene(const PerspectiveSyncSceneOptions&
                         in.distortion};
     scene.observations.cameras.push_back(info);
     scene.true_offset_us.push_back(static_cast<double>(spec.clock_offset_us - o.cameras[0].clock_offset_us));
-    for (int f = 0;; ++f) {
-      const auto exposure = static_cast<int64_t>(std::llround((f + spec.phase_frames) / spec.fps * 1e6));
-      if (exposure > static_cast<int64_t>(o.duration_s * 1e6)) break;
-      const bool drop = spec.drop_fraction > 0 && uni(rng) < spec.drop_fraction;
-      double angle;
-      Eigen::Vector2d t;
-      motion_at(exposure, &angle, &t);
-      io::ObservationFrame fr;
-      fr.camera = cam.id;
-      fr.utime = start + exposure + spec.clock_offset_us;
-      for (Eigen::Index n = 0; n < cam.points.cols(); ++n) {
-        Eigen::Vector3d X = cam.points.col(n);
-        X.head<2>() = planar::PlanarRotation(angle) * X.head<2>() + t;
-        const Eigen::Vector3d Xc = cam.T_camera_rig.topLeftCorner<3, 3>() * X + cam.T_camera_rig.topRightCorner<3, 1>();
-        Eigen::Vector2d uv = in.Project(Xc);
-        if (o.noise_sigma_px > 0) uv += o.noise_sigma_px * Eigen::Vector2d(gauss(rng), gauss(rng));
-        fr.points[cam.point_ids[static_cast<std::size_t>(n)]] = uv;
-      }
-      if (!drop) scene.observations.frames.push_back(std::move(fr));
-    }
+    RenderCameraFrames(
+        spec, cam.id, cam.point_ids, cam.points, start, o.duration_s, o.noise_sigma_px, rng, gauss, uni, motion_at,
+        [&](const Eigen::Vector3d& X) -> Eigen::Vector2d {
+          return in.Project(cam.T_camera_rig.topLeftCorner<3, 3>() * X + cam.T_camera_rig.topRightCorner<3, 1>());
+        },
+        &scene.observations.frames);
   }
   scene.problem = ProblemFromObservations(scene.observations);
   planar::PerspectivePlanarSolution& gt = scene.truth;

@@ -78,6 +78,24 @@ void RenderCameraFrames(const SyncCameraSpec& spec, const std::string& id, const
   }
 }
 
+// The truth's motion at the reference camera's stamps (exposure = stamp - its offset - start).
+template <class Motion>
+void TruthAtReferenceStamps(const io::Observations& obs, const std::string& reference_id, int64_t reference_offset_us,
+                            int64_t start, Motion motion, planar::PlanarTrajectory* gt) {
+  for (const auto& fr : obs.frames)
+    if (fr.camera == reference_id) gt->utimes.push_back(fr.utime);
+  const auto F = static_cast<Eigen::Index>(gt->utimes.size());
+  gt->angle.resize(F);
+  gt->t.resize(2, F);
+  for (Eigen::Index f = 0; f < F; ++f) {
+    double angle;
+    Eigen::Vector2d t;
+    motion(gt->utimes[static_cast<std::size_t>(f)] - reference_offset_us - start, &angle, &t);
+    gt->angle[f] = angle;
+    gt->t.col(f) = t;
+  }
+}
+
 }  // namespace
 
 SyncScene MakeSyncScene(const SyncSceneOptions& o) {
@@ -114,19 +132,12 @@ SyncScene MakeSyncScene(const SyncSceneOptions& o) {
   scene.problem = ProblemFromObservations(scene.observations);
   // Truth at camera 0's stamps.
   planar::PlanarMotionSolution& gt = scene.truth;
-  for (const auto& fr : scene.observations.frames)
-    if (fr.camera == geometry.truth.cameras[0].id) gt.utimes.push_back(fr.utime);
-  const auto F = static_cast<Eigen::Index>(gt.utimes.size());
-  gt.angle.resize(F);
-  gt.t.resize(2, F);
-  for (Eigen::Index f = 0; f < F; ++f) {
-    double angle;
-    Eigen::Vector2d t;
-    const int64_t exposure = gt.utimes[static_cast<std::size_t>(f)] - o.cameras[0].clock_offset_us - start;
-    SyncMotionAt(o.motion, static_cast<double>(exposure) * 1e-6, o.seed, &angle, &t);
-    gt.angle[f] = angle;
-    gt.t.col(f) = t;
-  }
+  TruthAtReferenceStamps(
+      scene.observations, geometry.truth.cameras[0].id, o.cameras[0].clock_offset_us, start,
+      [&](int64_t exposure, double* angle, Eigen::Vector2d* t) {
+        SyncMotionAt(o.motion, static_cast<double>(exposure) * 1e-6, o.seed, angle, t);
+      },
+      &gt);
   gt.cameras = geometry.truth.cameras;
   return scene;
 }
@@ -172,18 +183,8 @@ PerspectiveSyncScene MakePerspectiveSyncScene(const PerspectiveSyncSceneOptions&
   scene.problem = ProblemFromObservations(scene.observations);
   planar::PerspectivePlanarSolution& gt = scene.truth;
   gt.units = "m";
-  for (const auto& fr : scene.observations.frames)
-    if (fr.camera == geometry.truth.cameras[0].id) gt.utimes.push_back(fr.utime);
-  const auto F = static_cast<Eigen::Index>(gt.utimes.size());
-  gt.angle.resize(F);
-  gt.t.resize(2, F);
-  for (Eigen::Index f = 0; f < F; ++f) {
-    double angle;
-    Eigen::Vector2d t;
-    motion_at(gt.utimes[static_cast<std::size_t>(f)] - o.cameras[0].clock_offset_us - start, &angle, &t);
-    gt.angle[f] = angle;
-    gt.t.col(f) = t;
-  }
+  TruthAtReferenceStamps(scene.observations, geometry.truth.cameras[0].id, o.cameras[0].clock_offset_us, start,
+                         motion_at, &gt);
   gt.cameras = geometry.truth.cameras;
   return scene;
 }

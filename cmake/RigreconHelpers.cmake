@@ -14,6 +14,14 @@ if(RIGRECON_SANITIZE)
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
     $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   target_link_options(rigrecon_build_options INTERFACE -fsanitize=address,undefined)
+  # One Eigen allocator in the whole program. Eigen picks it per translation unit: under GCC's
+  # __SANITIZE_ADDRESS__ its handmade aligned malloc (the real pointer stored in front of the block), otherwise
+  # glibc's malloc, 16-byte aligned on x86-64. Debian's Ceres is linked statically (CeresTargets names
+  # libceres.a), uninstrumented, and instantiates the same Eigen templates (JacobiSVD<MatrixXd>::allocate, ...)
+  # with glibc's malloc; the linker keeps one copy of each, so without this a matrix allocated by Ceres' copy was
+  # freed by ours (perspective_offsets_test died in handmade_aligned_free inside BDCSVD::divide). ASan's malloc is
+  # 16-byte aligned too (the uninstrumented Ceres code relies on that already).
+  target_compile_definitions(rigrecon_build_options INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 if(RIGRECON_FUZZ)
@@ -22,6 +30,7 @@ if(RIGRECON_FUZZ)
   target_compile_options(rigrecon_build_options INTERFACE
     -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -g)
   target_link_options(rigrecon_build_options INTERFACE -fsanitize=address,undefined)
+  target_compile_definitions(rigrecon_build_options INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)  # as above
 endif()
 
 # rigrecon_add_library(<module> SOURCES ... [HEADERS_DIR dir] [DEPS ...] [PRIVATE_DEPS ...])

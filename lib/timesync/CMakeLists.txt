@@ -20,10 +20,9 @@ rigrecon_add_test(timesync_cli_test SOURCES timesync_cli_test.cc DEPS rigrecon::
 if(TARGET rigrecon::synth)
   rigrecon_add_test(synth_timing_test SOURCES synth_timing_test.cc DEPS rigrecon::synth rigrecon::timesync)
 endif()
-# nosan, for now: under ASan this test dies in Eigen's handmade aligned free inside BDCSVD::divide (an Eigen
-# allocator mismatch between instrumented and uninstrumented code, lib/linalg/CMakeLists.txt; open, not yet
-# understood). The same perspective offset code runs under ASan in timesync_cli_test and
-# reconstruct_perspective_service_test, which pass.
+# nosan for time: 104 s under ASan (6 s in Release), where it passes since the one-Eigen-allocator fix
+# (cmake/RigreconHelpers.cmake); the same code runs under ASan in timesync_cli_test and
+# reconstruct_perspective_service_test.
 rigrecon_add_test(perspective_offsets_test SOURCES perspective_offsets_test.cc
   DEPS rigrecon::timesync_perspective rigrecon::timesync_scene LABELS nosan)
 # nosan: 20 seeds x 10 s take ~2 min in Release; the same code runs under ASan in perspective_offsets_test and

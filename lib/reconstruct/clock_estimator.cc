@@ -67,6 +67,7 @@ void ClockEstimator::Reset() {
     s.generation = generation;
   }
   state_ = cfg_.estimate ? "collecting" : "disabled";
+  verified_ = false;
   newest_rig_utime_ = 0;
   next_due_utime_ = 0;
   in_flight_ = false;
@@ -222,8 +223,13 @@ void ClockEstimator::Execute(ClockJob* job) {
   };
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = cpu_ms();
-  timesync::EstimateTimeOffsets(job->problem, job->options, &job->summary);
-  RefineClockJobInPerspective(job);  // only with job->perspective (docs/math.md §D.5)
+  if (job->from_tracks) {
+    EstimateClockJobFromTracks(job);  // the live start (docs/math.md §D.5)
+  } else if (job->perspective) {
+    RefineClockJobInPerspective(job);  // against the service's motion (docs/math.md §D.5)
+  } else {
+    timesync::EstimateTimeOffsets(job->problem, job->options, &job->summary);  // the subspace estimate (§D.2)
+  }
   job->execute_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
   job->execute_cpu_ms = cpu_ms() - cpu0;
 }
@@ -235,7 +241,7 @@ ClockDecision ClockEstimator::Complete(const ClockJob& job, bool deterministic) 
   estimate_ms_.Add(deterministic ? 0.0 : job.execute_ms);
   all_estimate_ms_.push_back(job.execute_ms);
   all_estimate_cpu_ms_.push_back(job.execute_cpu_ms);
-  if (job.perspective) all_perspective_ms_.push_back(job.summary.total_ms - job.subspace_summary.total_ms);
+  if (job.perspective || job.from_tracks) all_perspective_ms_.push_back(job.summary.total_ms);
   for (std::size_t i = 0; i < job.cameras.size(); ++i) {
     if (streams_[static_cast<std::size_t>(job.cameras[i])].generation != job.generation[i]) {
       d.note = "clock offsets: estimate discarded (a camera's clock jumped while it ran)";
@@ -271,6 +277,7 @@ ClockDecision ClockEstimator::Complete(const ClockJob& job, bool deterministic) 
     return d;
   }
   const bool apply = significant;
+  verified_ = true;
   for (std::size_t i = 0; i < job.cameras.size(); ++i) {
     const int k = job.cameras[i];
     ClockCameraState& cam = cams_[static_cast<std::size_t>(k)];

@@ -25,8 +25,8 @@
 // and it is re-estimated from the new ones. A seq that goes back (daemon restart) also drops the older samples
 // (the clock may have changed) without a provisional step. An estimate prepared before a jump is discarded.
 //
-// With intrinsics for every camera the job also carries the service's perspective motion and Execute refines the
-// estimate in the perspective model (clock_perspective.h, docs/math.md §D.5).
+// With intrinsics for every camera the estimate is made in the perspective model instead, from the raw tracks or
+// against the service's motion (clock_perspective.h, docs/math.md §D.5).
 // Pure bookkeeping plus the estimator call; no clock of its own, no locking (the loop thread calls everything
 // except Execute, which touches only the job).
 #pragma once
@@ -70,7 +70,9 @@ struct ClockJob {
   // Set (AttachPerspectiveMotion) when the cameras have intrinsics and the service has a perspective rig estimate:
   // Execute then refines the estimate in the perspective model (clock_perspective.h, docs/math.md §D.5).
   std::optional<ClockPerspectiveInput> perspective;
-  timesync::TimeOffsetSummary subspace_summary;  // the §D.2 estimate when the perspective one replaced it
+  // Set (AttachTracksStart) instead, before any estimate was applied or confirmed on a calibrated rig: Execute then
+  // estimates from the raw tracks alone (clock_perspective.h "live start", docs/math.md §D.5).
+  std::optional<ClockTracksInput> from_tracks;
   double execute_ms = 0;                   // wall clock
   double execute_cpu_ms = 0;               // CPU clock of the thread that ran it
 };
@@ -120,6 +122,8 @@ class ClockEstimator {
   int64_t estimates() const { return estimates_; }
   int64_t applied() const { return applied_; }
   int64_t jumps() const { return jumps_; }
+  // Some estimate was applied or confirmed since the start (or the last Reset): the offsets in use are verified.
+  bool verified() const { return verified_; }
   const RecentSamples& estimate_ms() const { return estimate_ms_; }
   // Every estimate's wall / thread-CPU time (ms), in order (benchmarks).
   const std::vector<double>& all_estimate_ms() const { return all_estimate_ms_; }
@@ -151,6 +155,7 @@ class ClockEstimator {
   int64_t newest_rig_utime_ = 0;  // µs, newest frame seen on the rig clock
   int64_t next_due_utime_ = 0;    // 0: not yet scheduled
   bool in_flight_ = false;
+  bool verified_ = false;
   int64_t estimates_ = 0, applied_ = 0, jumps_ = 0;
   RecentSamples estimate_ms_{64};
   std::vector<double> all_estimate_ms_, all_estimate_cpu_ms_, all_perspective_ms_;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 
 #include "reconstruct/clock_estimator.h"
@@ -65,7 +66,6 @@ bool AttachPerspectiveMotion(const RigModel& rig, const std::vector<FramePose>& 
 void RefineClockJobInPerspective(ClockJob* job) {
   if (!job->perspective || job->problem.cameras.size() < 2) return;
   ClockPerspectiveInput& in = *job->perspective;
-  job->subspace_summary = job->summary;
   timesync::TimeOffsetSummary& s = job->summary;
   const std::size_t K = job->problem.cameras.size();
   // Start and degeneracy: the scan of each camera's corrections against the motion (docs/math.md §D.5).
@@ -76,7 +76,11 @@ void RefineClockJobInPerspective(ClockJob* job) {
                                                            -in.options.max_offset_us, in.options.max_offset_us);
     if (!scan.ok || !(scan.contrast >= in.options.min_scan_contrast)) {
       s = timesync::TimeOffsetSummary{};
-      s.cameras = job->subspace_summary.cameras;
+      s.cameras.resize(K);
+      for (std::size_t i = 0; i < K; ++i) {
+        s.cameras[i].id = job->problem.cameras[i].id;
+        s.cameras[i].offset_us = s.cameras[i].std_us = std::numeric_limits<double>::quiet_NaN();
+      }
       s.status = scan.ok ? timesync::TimeOffsetStatus::kOffsetsUnobservable : timesync::TimeOffsetStatus::kTooFewPoints;
       s.message = scan.ok ? "perspective scan: camera '" + job->problem.cameras[k].id +
                                 "': the motion is (nearly) invariant under time shifts (docs/math.md §D.2)"
@@ -88,10 +92,53 @@ void RefineClockJobInPerspective(ClockJob* job) {
   planar::PerspectivePlanarSolution solution = in.motion;
   timesync::TimeOffsetSummary ps;
   timesync::RefineOffsetsInBundleAdjustment(job->problem, in.intrinsics, in.options, 0, &solution, &corrections, &ps);
-  ps.start_ms = job->subspace_summary.total_ms;
-  ps.total_ms += job->subspace_summary.total_ms;
   ps.message = "perspective (docs/math.md §D.5)" + (ps.message.empty() ? std::string() : ": " + ps.message);
   s = ps;
+}
+
+bool AttachTracksStart(const planar::PlanarPipelineOptions& calibrated, double max_offset_us, ClockJob* job) {
+  job->from_tracks.reset();
+  if (calibrated.camera_model != planar::PlanarCameraModel::kPerspective) return false;
+  ClockTracksInput in;
+  for (const timesync::CameraTracks& c : job->problem.cameras) {
+    const auto it = calibrated.intrinsics.find(c.id);
+    if (it == calibrated.intrinsics.end()) return false;
+    in.intrinsics.push_back(it->second);
+  }
+  in.solve = calibrated;
+  in.options.max_offset_us = max_offset_us;
+  in.options.Check();
+  job->from_tracks = std::move(in);
+  return true;
+}
+
+void EstimateClockJobFromTracks(ClockJob* job) {
+  if (!job->from_tracks) return;
+  ClockTracksInput& in = *job->from_tracks;
+  timesync::PerspectiveOffsetSummary ps;
+  std::vector<double> offsets;
+  planar::PerspectivePlanarSolution solution;
+  try {
+    timesync::EstimatePerspectiveOffsetsFromTracks(job->problem, in.intrinsics, in.options, in.solve, &ps, &offsets,
+                                                   &solution);
+  } catch (const std::exception& e) {  // documented not to throw; a bug here must not end the service
+    ps.offsets = timesync::TimeOffsetSummary{};
+    ps.offsets.status = timesync::TimeOffsetStatus::kNumericalFailure;
+    ps.offsets.message = std::string("internal error: ") + e.what();
+  }
+  job->summary = ps.offsets;
+  if (job->summary.cameras.empty()) {  // a start that failed before any camera: one entry per camera, no estimate
+    job->summary.cameras.resize(job->problem.cameras.size());
+    for (std::size_t k = 0; k < job->summary.cameras.size(); ++k) {
+      job->summary.cameras[k].id = job->problem.cameras[k].id;
+      job->summary.cameras[k].offset_us = std::numeric_limits<double>::quiet_NaN();
+      job->summary.cameras[k].std_us = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+  job->summary.start_ms = ps.start_ms;
+  job->summary.total_ms = ps.total_ms;
+  job->summary.message = "from the tracks (docs/math.md §D.5)" +
+                         (job->summary.message.empty() ? std::string() : ": " + job->summary.message);
 }
 
 }  // namespace rigrecon::reconstruct

@@ -186,9 +186,15 @@ void Reconstructor::EstimateClocks() {
   std::shared_ptr<ClockJob> job = clocks_.Prepare();
   if (!job) return;
   planar::PlanarPipelineOptions calibrated;  // every camera's intrinsics: refined in the perspective model (§D.5)
-  if (UsePerspectiveWhereCalibrated(rig_cfg_, &calibrated))
-    AttachPerspectiveMotion(rig_.model, trajectory_.poses(), calibrated.intrinsics, rig_cfg_.reconstruct.clock.max_offset_us,
-                            job.get());
+  if (UsePerspectiveWhereCalibrated(rig_cfg_, &calibrated)) {
+    // Calibrated rig: never the affine subspace estimate (biased or failing on near rigs, docs/math.md §D.5). Once
+    // the offsets in use are verified, the refinement against the service's motion; before (the service's motion
+    // is built on unverified clocks), or while the service has no usable motion, the start from the tracks.
+    const bool against_motion = clocks_.verified() &&
+                                AttachPerspectiveMotion(rig_.model, trajectory_.poses(), calibrated.intrinsics,
+                                                        rig_cfg_.reconstruct.clock.max_offset_us, job.get());
+    if (!against_motion) AttachTracksStart(calibrated, rig_cfg_.reconstruct.clock.max_offset_us, job.get());
+  }
   queue_.Submit(SolveQueue::Lane::kClock, [job] { ClockEstimator::Execute(job.get()); },
                 [this, job] { CompleteClock(*job); });
 }

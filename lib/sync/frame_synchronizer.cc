@@ -42,6 +42,8 @@ void SyncOptions::Check() const {
                        " us (one day)");
     }
   }
+  if (max_offset_wait_us < 0 || max_offset_wait_us > kMaxPeriodUs)
+    throw InputError("sync: max_offset_wait_us must be in 0.." + std::to_string(kMaxPeriodUs));
   if (max_buffer_frames < 2 || max_buffer_frames > 100000) throw InputError("sync: max_buffer_frames must be in 2..100000");
 }
 
@@ -55,6 +57,14 @@ FrameSynchronizer::FrameSynchronizer(SyncOptions options) : options_(std::move(o
     if (it != options_.clock_offset_us.end()) c.offset_us = it->second;
     cams_.push_back(std::move(c));
   }
+  UpdateOffsetWait();
+}
+
+void FrameSynchronizer::UpdateOffsetWait() {
+  if (cams_.empty()) return;
+  int64_t lo = cams_.front().offset_us, hi = lo;
+  for (const Camera& c : cams_) lo = std::min(lo, c.offset_us), hi = std::max(hi, c.offset_us);
+  offset_wait_us_ = std::min(hi - lo, options_.max_offset_wait_us);  // offsets are within +-1 day: no overflow
 }
 
 int FrameSynchronizer::CameraIndex(const std::string& camera) const {
@@ -135,6 +145,7 @@ void FrameSynchronizer::SetClockOffset(int camera_index, int64_t offset_us) {
   Camera& cam = cams_[static_cast<std::size_t>(camera_index)];
   const int64_t shift = cam.offset_us - offset_us;  // rig time of every frame of this camera moves by this
   cam.offset_us = offset_us;
+  UpdateOffsetWait();
   if (shift == 0) return;
   for (Frame& f : cam.frames) f.utime += shift;
   if (cam.stats.newest_utime != 0) cam.stats.newest_utime += shift;
@@ -148,7 +159,7 @@ void FrameSynchronizer::SetClockOffset(int camera_index, int64_t offset_us) {
 bool FrameSynchronizer::Ready(int64_t t, bool flushing) const {
   if (!started_ || newest_any_ < t) return false;
   if (flushing) return true;
-  if (newest_any_ > t + options_.max_delay_us) return true;
+  if (newest_any_ > t + wait_us()) return true;
   for (const Camera& c : cams_) {
     if (c.frames.empty() || c.frames.back().utime < t) return false;
   }

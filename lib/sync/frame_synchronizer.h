@@ -14,7 +14,11 @@
 //   - missing otherwise.
 // Readiness: t is emitted once every camera has a frame at or after t, or once the newest frame of any camera
 // is more than max_delay_us past t (a stalled or dead camera then shows as missing, it does not block the
-// rig). Frames arriving for times already emitted are counted as late (they still serve later grid times if
+// rig). A source that publishes each frame at its own stamp (file playback paces by the stamps, so does a replayed
+// log) delivers camera k's frame of rig time t at t + clock_offset_us[k] (message time): the wait is therefore
+// max_delay_us plus the spread of the offsets in use (max - min, at most max_offset_wait_us), so the camera whose
+// clock is furthest ahead is not dropped; it only matters when some camera is late or gone (otherwise t is
+// emitted as soon as every camera has passed it). Frames arriving for times already emitted are counted as late (they still serve later grid times if
 // they can bracket one). Grid times at which no camera has an observation are skipped (counted).
 // Buffers: per camera a time-ordered buffer, pruned of frames that can no longer bracket a future grid time
 // and bounded by max_buffer_frames (oldest evicted, counted).
@@ -54,6 +58,7 @@ struct SyncOptions {
   int64_t tolerance_us = 40000;                // µs, max distance from t to each bracketing frame (> 0)
   int64_t max_delay_us = -1;                   // µs, wait for a slow camera; < 0 means tolerance_us + period_us
   int max_buffer_frames = 256;                 // per camera (>= 2)
+  int64_t max_offset_wait_us = 250'000;        // µs, cap of the wait's growth by the offsets' spread (0..kMaxPeriodUs)
   void Check() const;                          // throws InputError
 };
 
@@ -107,6 +112,8 @@ class FrameSynchronizer {
   int64_t skipped_empty() const { return skipped_empty_; }
   std::size_t buffered(int camera_index) const { return cams_[static_cast<std::size_t>(camera_index)].frames.size(); }
   int64_t next_grid_utime() const { return next_t_; }
+  // The wait of a grid time for a late camera: max_delay_us plus the offsets' spread (capped; see the top).
+  int64_t wait_us() const { return options_.max_delay_us + offset_wait_us_; }
 
  private:
   struct Frame {
@@ -127,6 +134,7 @@ class FrameSynchronizer {
   bool Ready(int64_t t, bool flushing) const;
   SyncedFrame Sample(int64_t t);
   void Prune();
+  void UpdateOffsetWait();
   int64_t GridCeil(int64_t utime) const;
   std::vector<SyncedFrame> Run(bool flushing);
 
@@ -137,6 +145,7 @@ class FrameSynchronizer {
   int64_t newest_any_ = 0;   // rig clock, newest frame of any camera
   int64_t emitted_ = 0;
   int64_t skipped_empty_ = 0;
+  int64_t offset_wait_us_ = 0;  // min(max - min of the cameras' offsets in use, max_offset_wait_us)
 };
 
 }  // namespace rigrecon::sync

@@ -213,6 +213,39 @@ TEST(FrameSynchronizer, StalledCameraDoesNotBlockTheRig) {
   EXPECT_EQ(s.stats(1).missing, 2);
 }
 
+// A stamp-paced source (file playback, a replayed log) delivers a camera whose clock is ahead by c at rig time
+// t + c: with offsets 0 and +30 ms the frames of cam1 arrive 30 ms late, longer than max_delay_us (20 ms); the wait
+// grows by the offsets' spread, so cam1 is not dropped. Its cap (max_offset_wait_us) bounds it.
+TEST(FrameSynchronizer, WaitGrowsByTheSpreadOfTheClockOffsets) {
+  for (const int64_t cap : {int64_t{250'000}, int64_t{0}}) {
+    SyncOptions o = TwoCameras();
+    o.max_delay_us = 20000;
+    o.max_offset_wait_us = cap;
+    o.clock_offset_us["cam1"] = 30000;
+    FrameSynchronizer s(o);
+    EXPECT_EQ(s.wait_us(), 20000 + std::min<int64_t>(30000, cap));
+    std::vector<SyncedFrame> out;
+    // Message order: cam1's frame of rig time u is stamped u + 30000 and arrives with cam0's frame of u + 30000.
+    for (int n = 0; n < 12; ++n) {
+      const int64_t u = 1000 + 10000 * n;
+      s.Add("cam0", u, n, Linear(u));
+      if (u >= 31000) s.Add("cam1", u, n - 3, Linear(u - 30000));
+      for (SyncedFrame& f : s.Poll()) out.push_back(std::move(f));
+    }
+    ASSERT_GE(out.size(), 5u);
+    int both = 0;
+    for (const SyncedFrame& f : out) both += f.num_cameras_present == 2;
+    if (cap >= 30000) {
+      EXPECT_EQ(both, static_cast<int>(out.size())) << "every grid time has both cameras";
+    } else {
+      EXPECT_EQ(both, 0) << "without the growth (cap 0) the wait of 20 ms is too short for cam1's 30 ms";
+    }
+  }
+  SyncOptions bad = TwoCameras();
+  bad.max_offset_wait_us = -1;
+  EXPECT_THROW(bad.Check(), InputError);
+}
+
 TEST(FrameSynchronizer, SeqRestartIsANewSessionAndIsNotInterpolatedAcross) {
   FrameSynchronizer s(TwoCameras());
   for (int n = 0; n < 6; ++n) s.Add("cam1", 1000 + 10000 * n, n, Linear(1000 + 10000 * n));

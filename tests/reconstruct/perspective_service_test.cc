@@ -182,5 +182,78 @@ TEST(PerspectiveService, TableRigWithUntoldClockOffsets) {
   fs::remove_all(dir);
 }
 
+// Offsets beyond the synchroniser's tolerance (reconstruct.sync_tolerance_us, 40 ms): before the first estimate
+// those cameras never synchronise and the rig estimate lacks them, so the first estimate comes from the raw tracks
+// alone (clock_perspective.h "live start"). Within 10 s of the start every offset is within 1 ms of the truth, and the
+// final estimate meets the table-rig bounds.
+TEST(PerspectiveService, TableRigWithOffsetsBeyondTheSyncTolerance) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "Release tree only (minutes under ASan); TableRigWithUntoldClockOffsets takes the same path there";
+#endif
+  synth::SynthOptions so = synth::PresetOptions("table");
+  so.duration_s = 12;
+  so.observation_noise_px = 0.2;
+  so.clock_offsets_us = {0, -55'000, 48'000, -42'500};
+  const fs::path dir = fs::temp_directory_path() / ("perspective_service_far_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  synth::WriteRig(so, dir.string(), /*images=*/false);
+  config::RigConfig cfg = config::LoadRigConfig((dir / "rig.yaml").string());
+  for (auto& c : cfg.cameras) c.clock_offset_us = 0;  // not told
+  const io::Observations obs = io::ReadObservations((dir / "observations.json").string());
+  SolverSet solvers = MakeSolvers(cfg);
+  MemorySink sink;
+  int64_t now = 0;
+  bus::MessageRouter router;
+  ReconstructorOptions opt;
+  opt.deterministic = true;
+  Reconstructor rec(cfg, opt, solvers.planar.get(), solvers.refplane.get(), &sink, [&now] { return now; });
+  rec.Attach(&router);
+  ReplayEvents(testing::TagFrameEvents(obs, cfg), &router, &rec, &now);
+  const planar::PlanarResult estimate = rec.RigEstimate();
+  ASSERT_FALSE(sink.status.empty());
+  auto worst_error = [&](const reconstruct_status_t& st) {
+    double worst = 0.0;
+    for (std::size_t k = 1; k < 4; ++k)
+      worst = std::max(worst, std::abs((st.clock_offset_us[k] - st.clock_offset_us[0]) -
+                                       static_cast<double>(so.clock_offsets_us[k])));
+    return worst;
+  };
+  // The first status (one per second of message time) from which on every offset stays within 1 ms.
+  int64_t t0 = obs.frames.front().utime;
+  for (const auto& f : obs.frames) t0 = std::min(t0, f.utime);
+  int64_t within_since = -1;
+  for (const reconstruct_status_t& st : sink.status) {
+    if (worst_error(st) <= 1000.0) {
+      if (within_since < 0) within_since = st.utime;
+    } else {
+      within_since = -1;
+    }
+  }
+  const reconstruct_status_t& st = sink.status.back();
+  for (std::size_t k = 1; k < 4; ++k)
+    std::printf("camera %zu: offset %.1f us (truth %ld), std %.1f us\n", k, st.clock_offset_us[k] - st.clock_offset_us[0],
+                static_cast<long>(so.clock_offsets_us[k]), st.clock_offset_std_us[k]);
+  std::printf("clock: %s; %s; within 1 ms from %.1f s on\n", st.clock_state.c_str(), st.clock_message.c_str(),
+              within_since < 0 ? -1.0 : 1e-6 * static_cast<double>(within_since - t0));
+  ASSERT_GE(within_since, 0) << "the offsets never stayed within 1 ms";
+  EXPECT_LE(within_since - t0, 10'000'000);
+  ASSERT_TRUE(estimate.ok()) << estimate.message;
+  ASSERT_EQ(estimate.solution.cameras.size(), 4u);
+  planar::PerspectivePlanarSolution est;
+  std::vector<camera::CameraModel> intrinsics;
+  ASSERT_TRUE(planar::ToPerspectiveSolution(estimate.solution, &est, &intrinsics));
+  const planar::PerspectiveErrors e =
+      planar::EvaluatePerspectiveSolution(est, TruthAtPublishedFrames(so, dir, estimate), /*fixed_scale=*/true);
+  ASSERT_TRUE(e.valid) << e.message;
+  std::printf("offsets beyond the tolerance: %d frames; cameras: orientation max %.3f deg, position max %.1f mm; "
+              "trajectory RMS %.1f mm; reprojection RMS %.3f px\n", e.num_frames, e.camera_orientation_max_deg,
+              1000 * e.camera_position_max, 1000 * e.t_rms, estimate.rms_px);
+  EXPECT_LT(e.camera_orientation_max_deg, 0.3);
+  EXPECT_LT(e.camera_position_max, 0.010);
+  EXPECT_LT(e.t_rms, 0.003);
+  EXPECT_LT(estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace rigrecon::reconstruct

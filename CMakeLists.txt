@@ -56,7 +56,7 @@ endforeach()
 if(RIGRECON_BUILD_TOOLS)
   add_custom_target(demo_programs)
   add_dependencies(demo_programs rigrecon-synth rigrecon-capture rigrecon-reconstruct rigrecon-logstat rigrecon-eval
-                   rigrecon-plot)
+                   rigrecon-plot rigrecon-import)
 endif()
 include(RigreconInstall)   # install() rules and the Debian package (cpack -G DEB), after every target
 if(RIGRECON_FUZZ)

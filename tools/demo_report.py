@@ -33,6 +33,17 @@ BOUNDS_BY_PRESET = {
         "clock_offset_error_us_max": 5000.0,
     },
 }
+# The table rig (calibrated perspective cameras 1.2-2.5 m away, metric): the cameras' poses in mm / deg, the
+# trajectory in mm, the reprojection RMS against the detection-noise floor the run itself measures (detected
+# corners in demo.lcm against the renderer's exact ones; docs/formats.md rms_px), and the live clock offsets 1 ms.
+BOUNDS_BY_PRESET["table"] = dict(BOUNDS_BY_PRESET["default"], **{
+    "clock_offset_error_us_max": 1000.0,
+    "camera_orientation_max_deg": 0.3,
+    "camera_position_max_mm": 10.0,
+    "trajectory_rms_mm": 3.0,
+    "reprojection_over_floor": 1.2,           # reprojection RMS / detection-noise floor
+})
+BOUNDS_BY_PRESET["far"] = BOUNDS_BY_PRESET["default"]  # the 20 m rig under its demo name
 BOUNDS = BOUNDS_BY_PRESET["default"]
 # The reference-plane solve's world-tag corners in a metric frame (calibrated rigs, docs/math.md §B.14); only
 # checked when the service published a metric solve.
@@ -111,6 +122,66 @@ def kill_test_rows(out, logs):
     }
     bounds = {"kill_windows_during_outage_missing": 0, "kill_degraded_reported": 0, "kill_recovery_s": bound_s}
     return {"rows": rows, "checks": checks, "bounds": bounds}
+
+
+def detection_noise_floor(out):
+    """RMS 2-D error of the detected object points (detections.json: demo.lcm's tag frames at their own times,
+    rigrecon-import --raw-times) against the renderer's exact ones (rig/observations.json, same camera, same
+    exposure: the log's utime minus the demo's clock shift). The floor a reprojection RMS is judged against.
+    Returns (rms_px, number of points) or None."""
+    det = load(os.path.join(out, "detections.json"))
+    exact = load(os.path.join(out, "rig", "observations.json"))
+    try:
+        shift = int(open(os.path.join(out, "clock_shift_us"), encoding="utf-8").read())
+    except (OSError, ValueError):
+        return None
+    if not det or not exact:
+        return None
+    object_ids = set((exact.get("tags") or {}).get("object_ids", []))
+    truth = {(f["camera"], f["utime"]): f["points"] for f in exact.get("frames", [])}
+    se, n = 0.0, 0
+    for f in det.get("frames", []):
+        pts = truth.get((f["camera"], f["utime"] - shift))
+        if pts is None:
+            continue
+        for pid, uv in f["points"].items():
+            x = pts.get(pid)
+            if x is None or (object_ids and int(pid.split(":")[0]) not in object_ids):
+                continue
+            se += (uv[0] - x[0]) ** 2 + (uv[1] - x[1]) ** 2
+            n += 1
+    return (math.sqrt(se / n), n) if n else None
+
+
+def metric_rows(ev, result, floor):
+    """The table rig's metric rows (perspective result in metres): worst camera orientation and position, the
+    trajectory RMS in mm, the reprojection RMS over the detection-noise floor."""
+    rows, checks = [], {}
+    if ev.get("model") != "perspective" or ev.get("units") != "m":
+        checks.update({"camera_orientation_max_deg": float("nan"), "camera_position_max_mm": float("nan"),
+                       "trajectory_rms_mm": float("nan")})
+        rows.append(("metric pose rows", "not a metric perspective result", None))
+    else:
+        checks["camera_orientation_max_deg"] = ev.get("camera_orientation_max_deg", float("nan"))
+        checks["camera_position_max_mm"] = 1000 * ev.get("camera_position_max_m", float("nan"))
+        checks["trajectory_rms_mm"] = 1000 * ev.get("t_rms", float("nan"))
+        rows += [
+            ("worst camera orientation error", f"{checks['camera_orientation_max_deg']:.3f} deg",
+             BOUNDS["camera_orientation_max_deg"]),
+            ("worst camera position error", f"{checks['camera_position_max_mm']:.2f} mm", BOUNDS["camera_position_max_mm"]),
+            ("trajectory RMS error", f"{checks['trajectory_rms_mm']:.2f} mm", BOUNDS["trajectory_rms_mm"]),
+        ]
+    rms = result.get("rms_px", float("nan"))
+    if floor is None:
+        rows.append(("detection noise floor (detected vs exact corners)", "not measured", None))
+        checks["reprojection_over_floor"] = float("nan")
+    else:
+        rows.append(("detection noise floor (detected vs exact corners, RMS)", f"{floor[0]:.3f} px ({floor[1]} points)",
+                     None))
+        checks["reprojection_over_floor"] = rms / floor[0] if floor[0] > 0 else float("nan")
+        rows.append(("reprojection RMS / detection noise floor", f"{checks['reprojection_over_floor']:.3f}",
+                     BOUNDS["reprojection_over_floor"]))
+    return {"rows": rows, "checks": checks, "bounds": {k: BOUNDS[k] for k in checks}}
 
 
 def clock_offset_rows(out, result):
@@ -367,7 +438,7 @@ def main():
         ("object rotation error (max over frames)", f"{ang_deg:.3f} deg", BOUNDS["angle_error_max_deg"]),
         ("trajectory error (RMS / spread)", f"{t_rel:.4f}", BOUNDS["trajectory_rel"]),
         ("object points error (RMS / spread)", f"{pts_rel:.4f}", None),
-        camera_pose_row(ev, cam_rel),
+        *([] if "camera_position_max_mm" in BOUNDS else [camera_pose_row(ev, cam_rel)]),  # metric rig: rows below
         ("reprojection RMS", f"{rms:.3f} px", BOUNDS["reprojection_rms_px"]),
         ("trajectory frames", f"{len(result.get('frames', []))}", None),
         ("latency exposure -> publish p50 / p99", f"{lat50:.1f} / {lat99:.1f} ms", None),
@@ -384,6 +455,11 @@ def main():
         "frames_dropped_frac": drop_frac,
     }
     bounds = {k: v for k, v in BOUNDS.items() if k in checks}
+    if "camera_position_max_mm" in BOUNDS:  # the metric rig
+        metric = metric_rows(ev, result, detection_noise_floor(out))
+        rows += metric["rows"]
+        checks.update(metric["checks"])
+        bounds.update(metric["bounds"])
     clocks = clock_offset_rows(out, result)
     if clocks:
         rows += clocks["rows"]

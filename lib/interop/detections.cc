@@ -374,7 +374,7 @@ std::string DetectInputFormat(const std::string& path) {
 }
 
 io::Observations ResampleToCommonTimes(const io::Observations& obs, const SyncSettings& settings) {
-  if (obs.cameras.size() < 2 || obs.frames.empty()) return obs;
+  if (!settings.resample || obs.cameras.size() < 2 || obs.frames.empty()) return obs;
   std::map<int64_t, std::set<std::string>> cameras_at;
   std::map<std::string, std::vector<int64_t>> times;
   for (const auto& f : obs.frames) {

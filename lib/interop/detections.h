@@ -57,6 +57,9 @@ struct SyncSettings {
   int64_t period_us = 0;      // 0: the median frame interval of the data
   int64_t tolerance_us = 0;   // 0: 1.2 periods
   std::map<std::string, int64_t> clock_offset_us;
+  // false: every camera keeps its own frame times (no resampling; rigrecon-solve --estimate-time-offsets wants the
+  // raw samples, and so does a comparison of detections with exact points).
+  bool resample = true;
 };
 io::Observations ResampleToCommonTimes(const io::Observations& obs, const SyncSettings& settings = {});
 

@@ -207,6 +207,15 @@ TEST(Interop, UnsynchronisedCamerasAreResampledToCommonTimes) {
   same.cameras = obs.cameras;
   same.frames = {{5, "cam0", {{"1:0", {1, 2}}}}, {5, "cam1", {{"1:0", {3, 4}}}}};
   EXPECT_EQ(ResampleToCommonTimes(same).frames.size(), 2u);
+  // --raw-times: every camera keeps its own times and pixels.
+  SyncSettings raw;
+  raw.resample = false;
+  const io::Observations kept = ResampleToCommonTimes(obs, raw);
+  ASSERT_EQ(kept.frames.size(), obs.frames.size());
+  for (std::size_t i = 0; i < kept.frames.size(); ++i) {
+    EXPECT_EQ(kept.frames[i].utime, obs.frames[i].utime);
+    EXPECT_EQ(kept.frames[i].points.at("1:0"), obs.frames[i].points.at("1:0"));
+  }
 }
 
 }  // namespace

@@ -76,6 +76,7 @@ io::Observations LoadSolveInput(const SolveInput& input, bool object_only, std::
     names = {rig->lcm.channel_prefix, rig->lcm.channel_suffix};
     sync = SyncSettingsOf(*rig);
   }
+  sync.resample = !input.raw_times;
   io::Observations obs = LoadObservationsAnyFormat(input.in, names, {}, sync);
   if (!object_only) return obs;
   std::set<int> ids;

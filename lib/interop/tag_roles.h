@@ -26,6 +26,10 @@ SyncSettings SyncSettingsOf(const config::RigConfig& rig);
 // RIG.yaml (tag roles, channel names for a log), --object-ids LIST.
 struct SolveInput {
   std::string in, config, object_ids;
+  // Detections keep every camera's own frame times (no resampling onto a common grid): the time-offset estimate
+  // needs the raw samples (docs/math.md §D.2, "the trap"), and cameras further off than the tolerance would not
+  // be resampled together at all.
+  bool raw_times = false;
 };
 void AddSolveInputOptions(CLI::App* cmd, SolveInput* input);
 // Reads the input; with `object_only`, keeps the object tags as above. `note` (optional) says what was chosen.

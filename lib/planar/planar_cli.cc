@@ -237,6 +237,7 @@ void RegisterSolveCommand(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->callback([args]() {
     std::string note;
+    args->input.raw_times = args->time_offsets.estimate;  // the estimator wants every camera's own samples
     io::Observations obs = interop::LoadSolveInput(args->input, /*object_only=*/true, &note);
     std::fprintf(stderr, "rigrecon-solve planar: %s\n", note.c_str());
     PlanarSolveModel model = args->model;

@@ -215,7 +215,16 @@ TopViewStats RenderTopView(const planar::PlanarResult& result, const io::GroundT
       std::snprintf(b, sizeof b, " (%.2f deg)", stats.camera_direction_error_deg.at(cam.id));
       label += b;
     }
-    cv::putText(img, label, px(at) + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.45, kText, 1, cv::LINE_AA);
+    // Inside the image and clear of the legend (top left: 5 lines of 20 px from y = 22, about 620 px wide): a
+    // label that would touch it goes just below it, a label near an edge moves in.
+    int baseline = 0;
+    const cv::Size ts = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &baseline);
+    cv::Point org = px(at) + cv::Point(6, -6);
+    const int legend_bottom = 22 + 20 * 4 + 8;
+    if (org.y - ts.height < legend_bottom && org.x < 620) org.y = std::max(org.y, legend_bottom + ts.height + 6);
+    org.x = std::clamp(org.x, 4, std::max(4, S - ts.width - 4));
+    org.y = std::clamp(org.y, ts.height + 4, std::max(ts.height + 4, S - baseline - 4));
+    cv::putText(img, label, org, cv::FONT_HERSHEY_SIMPLEX, 0.45, kText, 1, cv::LINE_AA);
     ++row;
   }
   int y = 22;

@@ -182,10 +182,45 @@ TEST(PerspectiveService, TableRigWithUntoldClockOffsets) {
   fs::remove_all(dir);
 }
 
+// One replay of a rendered table rig through the service (message time only), its final estimate scored against
+// the truth at the published frames. The rig YAML is not told the clock offsets.
+struct TableRun {
+  planar::PlanarResult estimate;
+  planar::PerspectiveErrors errors;
+  int64_t first_utime = 0;  // µs, the earliest frame stamp
+};
+TableRun ReplayTableRig(const synth::SynthOptions& so, const std::string& name, MemorySink* sink) {
+  const fs::path dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  synth::WriteRig(so, dir.string(), /*images=*/false);
+  config::RigConfig cfg = config::LoadRigConfig((dir / "rig.yaml").string());
+  for (auto& c : cfg.cameras) c.clock_offset_us = 0;  // not told
+  const io::Observations obs = io::ReadObservations((dir / "observations.json").string());
+  SolverSet solvers = MakeSolvers(cfg);
+  int64_t now = 0;
+  bus::MessageRouter router;
+  ReconstructorOptions opt;
+  opt.deterministic = true;
+  Reconstructor rec(cfg, opt, solvers.planar.get(), solvers.refplane.get(), sink, [&now] { return now; });
+  rec.Attach(&router);
+  ReplayEvents(testing::TagFrameEvents(obs, cfg), &router, &rec, &now);
+  TableRun run;
+  run.estimate = rec.RigEstimate();
+  run.first_utime = obs.frames.front().utime;
+  for (const auto& f : obs.frames) run.first_utime = std::min(run.first_utime, f.utime);
+  planar::PerspectivePlanarSolution est;
+  std::vector<camera::CameraModel> intrinsics;
+  if (run.estimate.ok() && planar::ToPerspectiveSolution(run.estimate.solution, &est, &intrinsics))
+    run.errors = planar::EvaluatePerspectiveSolution(est, TruthAtPublishedFrames(so, dir, run.estimate), /*fixed_scale=*/true);
+  fs::remove_all(dir);
+  return run;
+}
+
 // Offsets beyond the synchroniser's tolerance (reconstruct.sync_tolerance_us, 40 ms): before the first estimate
 // those cameras never synchronise and the rig estimate lacks them, so the first estimate comes from the raw tracks
 // alone (clock_perspective.h "live start"). Within 10 s of the start every offset is within 1 ms of the truth, and the
-// final estimate meets the table-rig bounds.
+// final estimate is within 10 % of the same rig's with synchronised clocks (same seed: the same exposures and noise,
+// only the stamps differ).
 TEST(PerspectiveService, TableRigWithOffsetsBeyondTheSyncTolerance) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "Release tree only (minutes under ASan); TableRigWithUntoldClockOffsets takes the same path there";
@@ -193,23 +228,12 @@ TEST(PerspectiveService, TableRigWithOffsetsBeyondTheSyncTolerance) {
   synth::SynthOptions so = synth::PresetOptions("table");
   so.duration_s = 12;
   so.observation_noise_px = 0.2;
+  synth::SynthOptions synced = so;
+  synced.clock_offsets_us = {0, 0, 0, 0};
   so.clock_offsets_us = {0, -55'000, 48'000, -42'500};
-  const fs::path dir = fs::temp_directory_path() / ("perspective_service_far_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  synth::WriteRig(so, dir.string(), /*images=*/false);
-  config::RigConfig cfg = config::LoadRigConfig((dir / "rig.yaml").string());
-  for (auto& c : cfg.cameras) c.clock_offset_us = 0;  // not told
-  const io::Observations obs = io::ReadObservations((dir / "observations.json").string());
-  SolverSet solvers = MakeSolvers(cfg);
-  MemorySink sink;
-  int64_t now = 0;
-  bus::MessageRouter router;
-  ReconstructorOptions opt;
-  opt.deterministic = true;
-  Reconstructor rec(cfg, opt, solvers.planar.get(), solvers.refplane.get(), &sink, [&now] { return now; });
-  rec.Attach(&router);
-  ReplayEvents(testing::TagFrameEvents(obs, cfg), &router, &rec, &now);
-  const planar::PlanarResult estimate = rec.RigEstimate();
+  MemorySink sink, synced_sink;
+  const TableRun run = ReplayTableRig(so, "perspective_service_far_test", &sink);
+  const TableRun ref = ReplayTableRig(synced, "perspective_service_synced_test", &synced_sink);
   ASSERT_FALSE(sink.status.empty());
   auto worst_error = [&](const reconstruct_status_t& st) {
     double worst = 0.0;
@@ -219,8 +243,6 @@ TEST(PerspectiveService, TableRigWithOffsetsBeyondTheSyncTolerance) {
     return worst;
   };
   // The first status (one per second of message time) from which on every offset stays within 1 ms.
-  int64_t t0 = obs.frames.front().utime;
-  for (const auto& f : obs.frames) t0 = std::min(t0, f.utime);
   int64_t within_since = -1;
   for (const reconstruct_status_t& st : sink.status) {
     if (worst_error(st) <= 1000.0) {
@@ -234,25 +256,31 @@ TEST(PerspectiveService, TableRigWithOffsetsBeyondTheSyncTolerance) {
     std::printf("camera %zu: offset %.1f us (truth %ld), std %.1f us\n", k, st.clock_offset_us[k] - st.clock_offset_us[0],
                 static_cast<long>(so.clock_offsets_us[k]), st.clock_offset_std_us[k]);
   std::printf("clock: %s; %s; within 1 ms from %.1f s on\n", st.clock_state.c_str(), st.clock_message.c_str(),
-              within_since < 0 ? -1.0 : 1e-6 * static_cast<double>(within_since - t0));
+              within_since < 0 ? -1.0 : 1e-6 * static_cast<double>(within_since - run.first_utime));
   ASSERT_GE(within_since, 0) << "the offsets never stayed within 1 ms";
-  EXPECT_LE(within_since - t0, 10'000'000);
-  ASSERT_TRUE(estimate.ok()) << estimate.message;
-  ASSERT_EQ(estimate.solution.cameras.size(), 4u);
-  planar::PerspectivePlanarSolution est;
-  std::vector<camera::CameraModel> intrinsics;
-  ASSERT_TRUE(planar::ToPerspectiveSolution(estimate.solution, &est, &intrinsics));
-  const planar::PerspectiveErrors e =
-      planar::EvaluatePerspectiveSolution(est, TruthAtPublishedFrames(so, dir, estimate), /*fixed_scale=*/true);
+  EXPECT_LE(within_since - run.first_utime, 10'000'000);
+  ASSERT_TRUE(run.estimate.ok()) << run.estimate.message;
+  ASSERT_TRUE(ref.estimate.ok()) << ref.estimate.message;
+  ASSERT_EQ(run.estimate.solution.cameras.size(), 4u);
+  const planar::PerspectiveErrors& e = run.errors;
+  const planar::PerspectiveErrors& r = ref.errors;
   ASSERT_TRUE(e.valid) << e.message;
-  std::printf("offsets beyond the tolerance: %d frames; cameras: orientation max %.3f deg, position max %.1f mm; "
-              "trajectory RMS %.1f mm; reprojection RMS %.3f px\n", e.num_frames, e.camera_orientation_max_deg,
-              1000 * e.camera_position_max, 1000 * e.t_rms, estimate.rms_px);
+  ASSERT_TRUE(r.valid) << r.message;
+  std::printf("untold offsets beyond the tolerance / synchronised clocks: %d / %d frames; camera orientation max "
+              "%.4f / %.4f deg, position max %.3f / %.3f mm; trajectory RMS %.4f / %.4f mm; reprojection RMS %.4f / "
+              "%.4f px\n", e.num_frames, r.num_frames, e.camera_orientation_max_deg, r.camera_orientation_max_deg,
+              1000 * e.camera_position_max, 1000 * r.camera_position_max, 1000 * e.t_rms, 1000 * r.t_rms,
+              run.estimate.rms_px, ref.estimate.rms_px);
   EXPECT_LT(e.camera_orientation_max_deg, 0.3);
   EXPECT_LT(e.camera_position_max, 0.010);
   EXPECT_LT(e.t_rms, 0.003);
-  EXPECT_LT(estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
-  fs::remove_all(dir);
+  EXPECT_LT(run.estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
+  // Within 10 % of the synchronised rig's accuracy (issue: "the final reconstruction is within 10 % of the accuracy
+  // of the same rig rendered synchronised").
+  EXPECT_LE(e.camera_orientation_max_deg, 1.1 * r.camera_orientation_max_deg);
+  EXPECT_LE(e.camera_position_max, 1.1 * r.camera_position_max);
+  EXPECT_LE(e.t_rms, 1.1 * r.t_rms);
+  EXPECT_LE(run.estimate.rms_px, 1.1 * ref.estimate.rms_px);
 }
 
 }  // namespace

@@ -30,6 +30,9 @@ int main(int argc, char** argv) {
   app.add_option("--object-ids", object_ids, "tags on the moving object, e.g. 0-5 (wins over --config)");
   app.add_option("--world-ids", world_ids, "static tags");
   app.add_option("--reference-id", reference_id, "the reference-plane tag");
+  bool raw_times = false;
+  app.add_flag("--raw-times", raw_times,
+               "keep every camera's own frame times (default: resampled onto one common grid, as the service does)");
   app.callback([&] {
     using rigrecon::InputError;
     if (!image_size.empty()) {
@@ -49,6 +52,7 @@ int main(int argc, char** argv) {
       const auto set = rigrecon::interop::ParseIdList(s, what);
       return std::vector<int>(set.begin(), set.end());
     };
+    if (raw_times) o.sync.resample = false;
     if (!object_ids.empty()) roles.object_ids = ids(object_ids, "--object-ids");
     if (!world_ids.empty()) roles.world_ids = ids(world_ids, "--world-ids");
     if (reference_id >= 0) roles.reference_id = reference_id;

@@ -3,7 +3,10 @@
 # synthetic tag frames in real time (reconstruct_live_feeder), the service with the rig's default window
 # (F 60, S 10, history 600). Prints the service's own summary (latency exposure -> publish p50/p99 and window
 # time p50/p99) and the last RECONSTRUCT_STATUS counters.
-# usage: [NO_REFPLANE=1] [CLOCK_ESTIMATE=1] bench/reconstruct/live_latency_bench.sh BUILD_DIR [DURATION_S]
+# usage: [NO_REFPLANE=1] [CLOCK_ESTIMATE=1] [RIG=table [OFFSETS_US=N]] bench/reconstruct/live_latency_bench.sh BUILD_DIR [DURATION_S]
+# RIG=table: the realistic rig instead (rigrecon-synth --preset table, observations with 0.2 px noise, no images:
+# 4 calibrated perspective cameras, the service in the perspective model, live clock estimation on as configured);
+# OFFSETS_US=N renders clock offsets uniform in +-N us that the service is not told.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 source "$root/tests/netns/netns.sh"
@@ -11,8 +14,18 @@ build=$(readlink -f "$1")
 duration=${2:-30}
 dir=$(mktemp -d)
 [[ -n "${KEEP_DIR:-}" ]] && echo "results kept in $dir" >&2 || trap 'rm -rf "$dir"' EXIT
-"$build/tests/reconstruct_make_scene" --out "$dir" --duration 1 --window 60 --step 10 --noise 0.5 \
-  --lcm-url "$RIGRECON_UDPM_URL" >/dev/null
+feeder_args=()
+if [[ "${RIG:-}" == table ]]; then
+  synth=("$build/bin/rigrecon-synth" --out "$dir/rig" --preset table --duration "$duration" --noise 0.2 --no-images --quiet)
+  [[ -n "${OFFSETS_US:-}" ]] && synth+=(--random-clock-offset "$OFFSETS_US")
+  "${synth[@]}" >/dev/null
+  sed -E -e "s#^( *url:).*#\1 \"$RIGRECON_UDPM_URL\"#" -e 's/^( *clock_offset_us:).*/\1 0/' "$dir/rig/rig.yaml" > "$dir/rig.yaml"
+  cp "$dir"/rig/cam*.yaml "$dir/"
+  feeder_args=(--observations "$dir/rig/observations.json" --config "$dir/rig.yaml")
+else
+  "$build/tests/reconstruct_make_scene" --out "$dir" --duration 1 --window 60 --step 10 --noise 0.5 \
+    --lcm-url "$RIGRECON_UDPM_URL" >/dev/null
+fi
 sed -i 's/keyframe_history: .*/keyframe_history: 600/' "$dir/rig.yaml"
 # NO_REFPLANE=1: without the reference tag (planar solver only).
 [[ "${NO_REFPLANE:-0}" == 1 ]] && sed -i '/reference_id:/d' "$dir/rig.yaml"
@@ -22,7 +35,7 @@ sed -i 's/keyframe_history: .*/keyframe_history: 600/' "$dir/rig.yaml"
 "$build/bin/rigrecon-reconstruct" --config "$dir/rig.yaml" --out-log "$dir/results.lcm" 2>"$dir/service.log" &
 pid=$!
 sleep 0.3
-"$build/bench/reconstruct_live_feeder" --lcm-url "$RIGRECON_UDPM_URL" --duration "$duration"
+"$build/bench/reconstruct_live_feeder" --lcm-url "$RIGRECON_UDPM_URL" --duration "$duration" "${feeder_args[@]}"
 sleep 0.5
 kill -TERM $pid
 wait $pid

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <ceres/rotation.h>
+#include <ceres/sized_cost_function.h>
 
 #include "camera/camera_model.h"
 
@@ -30,5 +31,26 @@ bool ProjectPlanarPoint(const T& al, const T& t1, const T& t2, const T* dw, cons
   camera::ProjectToPixel(intr, Xc, uv);
   return true;
 }
+
+// The same image with analytic Jacobians, for the window bundle adjustment (the real-time path: automatic
+// differentiation through the lens model with 12 parameters per residual cost ~26 ms per LM iteration on a 4 x 20
+// point, F = 60 window, bench/RESULTS.md). Parameter blocks (pose = (al, t1, t2), dw, C, s), shapes 3 each;
+// residual uv - (u, v), 2. Chain (docs/math.md §D.3):
+//   dX/dal = (-sin al s0 - cos al s1, cos al s0 - sin al s1, 0), dX/dt = [e1 e2], dX/ds = Rz(al), dX/dC = -I (via Xr);
+//   y = Exp(dw) Xr, dy/dXr = Exp(dw), dy/ddw = -[y]x J_l(dw) (J_l: SO(3)'s left Jacobian,
+//   I + (1 - cos th)/th^2 [w]x + (th - sin th)/th^3 [w]x^2);
+//   X_c = R0 y; d(uv)/dX_c from camera::CameraModel::Project.
+// Returns false (no pixel) when the point is not in front (X_c[2] <= 0), as ProjectPlanarPoint.
+class PlanarReprojectionCost final : public ceres::SizedCostFunction<2, 3, 3, 3, 3> {
+ public:
+  PlanarReprojectionCost(double u, double v, const camera::CameraModel* intr, const Eigen::Matrix3d& R0)
+      : u_(u), v_(v), intr_(intr), R0_(R0) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  double u_, v_;
+  const camera::CameraModel* intr_;
+  Eigen::Matrix3d R0_;
+};
 
 }  // namespace rigrecon::planar

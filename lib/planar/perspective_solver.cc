@@ -33,21 +33,6 @@ double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::durati
 // camera's reference rotation R0 = R_camera_rig at the start: no angle-axis singularity), C (3, camera centre in
 // the rig frame), s (3, object point). A point at or behind the camera makes the evaluation fail, so
 // Levenberg-Marquardt never steps through the image plane (cheirality).
-struct PerspectiveReprojection {
-  PerspectiveReprojection(double u, double v, const camera::CameraModel* intr, const Eigen::Matrix3d& R0)
-      : u_(u), v_(v), intr_(intr), R0_(R0) {}
-  template <typename T>
-  bool operator()(const T* pose, const T* dw, const T* C, const T* s, T* r) const {
-    T uv[2];
-    if (!ProjectPlanarPoint(pose[0], pose[1], pose[2], dw, C, s, R0_, *intr_, uv)) return false;
-    r[0] = uv[0] - u_;
-    r[1] = uv[1] - v_;
-    return true;
-  }
-  double u_, v_;
-  const camera::CameraModel* intr_;
-  Eigen::Matrix3d R0_;
-};
 
 constexpr std::string_view kMetres = "m", kArbitrary = "arbitrary";
 
@@ -396,9 +381,9 @@ bool Adjust(const PerspectivePlanarProblem& problem, const PerspectivePlanarOpti
     for (std::size_t n = 0; n < st.S[k].size(); ++n) {
       for (std::size_t f = 0; f < F; ++f) {
         const auto fi = static_cast<Eigen::Index>(f);
-        auto* cost = new ceres::AutoDiffCostFunction<PerspectiveReprojection, 2, 3, 3, 3, 3>(
-            new PerspectiveReprojection(W(fi, static_cast<Eigen::Index>(2 * n)), W(fi, static_cast<Eigen::Index>(2 * n + 1)),
-                                        &problem.intrinsics[k], st.R0[k]));
+        auto* cost = new PlanarReprojectionCost(W(fi, static_cast<Eigen::Index>(2 * n)),
+                                                W(fi, static_cast<Eigen::Index>(2 * n + 1)), &problem.intrinsics[k],
+                                                st.R0[k]);
         cp.AddResidualBlock(cost, nullptr, st.pose[f].data(), st.dw[k].data(), st.C[k].data(), st.S[k][n].data());
       }
       ordering->AddElementToGroup(st.S[k][n].data(), eliminate_points ? 0 : 1);

@@ -117,71 +117,6 @@ TEST(PerspectiveService, TableRigReplayGivesAPerspectiveEstimateOfEveryCamera) {
   fs::remove_all(dir);
 }
 
-// The same rig rendered with camera clock offsets of tens of ms that the service is not told: the live estimate is
-// refined in the perspective model (clock_perspective.h, docs/math.md §D.5) and applied; the offsets end within
-// 1 ms of the truth and the estimate meets the table-rig bounds.
-TEST(PerspectiveService, TableRigWithUntoldClockOffsets) {
-  synth::SynthOptions so = synth::PresetOptions("table");
-  so.duration_s = 10;
-  so.observation_noise_px = 0.2;
-  so.clock_offsets_us = {0, 23'000, -31'000, 38'000};
-  const fs::path dir = fs::temp_directory_path() / ("perspective_service_clock_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  synth::WriteRig(so, dir.string(), /*images=*/false);
-  config::RigConfig cfg = config::LoadRigConfig((dir / "rig.yaml").string());
-  for (auto& c : cfg.cameras) c.clock_offset_us = 0;  // not told
-  const io::Observations obs = io::ReadObservations((dir / "observations.json").string());
-  auto replay = [&](MemorySink* sink) {
-    SolverSet solvers = MakeSolvers(cfg);
-    int64_t now = 0;
-    bus::MessageRouter router;
-    ReconstructorOptions opt;
-    opt.deterministic = true;
-    Reconstructor rec(cfg, opt, solvers.planar.get(), solvers.refplane.get(), sink, [&now] { return now; });
-    rec.Attach(&router);
-    ReplayEvents(testing::TagFrameEvents(obs, cfg), &router, &rec, &now);
-    return rec.RigEstimate();
-  };
-  MemorySink sink, again;
-  const planar::PlanarResult estimate = replay(&sink);
-  ASSERT_FALSE(sink.status.empty());
-  // The offsets applied are the same in a second replay (message time only). (The perspective window solves
-  // themselves differ between replays in the last bits of their RMS, before any clock estimate: not byte-identical.)
-#if !defined(__SANITIZE_ADDRESS__)  // the second replay only in the Release tree (minutes under ASan)
-  replay(&again);
-  ASSERT_EQ(again.status.size(), sink.status.size());
-  for (std::size_t i = 0; i < sink.status.size(); ++i) {
-    EXPECT_EQ(again.status[i].clock_offset_us, sink.status[i].clock_offset_us) << i;
-  }
-#endif
-  const reconstruct_status_t& st = sink.status.back();
-  double worst = 0.0;
-  for (std::size_t k = 1; k < 4; ++k) {
-    const double err = (st.clock_offset_us[k] - st.clock_offset_us[0]) - static_cast<double>(so.clock_offsets_us[k]);
-    std::printf("camera %zu: offset %.1f us (truth %ld), std %.1f us\n", k, st.clock_offset_us[k] - st.clock_offset_us[0],
-                static_cast<long>(so.clock_offsets_us[k]), st.clock_offset_std_us[k]);
-    worst = std::max(worst, std::abs(err));
-  }
-  std::printf("clock: %s; %s\n", st.clock_state.c_str(), st.clock_message.c_str());
-  std::printf("%s\n", estimate.BriefReport().c_str());
-  EXPECT_LE(worst, 1000.0);
-  ASSERT_TRUE(estimate.ok()) << estimate.message;
-  planar::PerspectivePlanarSolution est;
-  std::vector<camera::CameraModel> intrinsics;
-  ASSERT_TRUE(planar::ToPerspectiveSolution(estimate.solution, &est, &intrinsics));
-  const planar::PerspectiveErrors e =
-      planar::EvaluatePerspectiveSolution(est, TruthAtPublishedFrames(so, dir, estimate), /*fixed_scale=*/true);
-  ASSERT_TRUE(e.valid) << e.message;
-  std::printf("untold offsets: %d frames; cameras: orientation max %.3f deg, position max %.1f mm; trajectory RMS "
-              "%.1f mm; reprojection RMS %.3f px\n", e.num_frames, e.camera_orientation_max_deg,
-              1000 * e.camera_position_max, 1000 * e.t_rms, estimate.rms_px);
-  EXPECT_LT(e.camera_orientation_max_deg, 0.3);
-  EXPECT_LT(e.camera_position_max, 0.010);
-  EXPECT_LT(e.t_rms, 0.003);
-  EXPECT_LT(estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
-  fs::remove_all(dir);
-}
-
 // One replay of a rendered table rig through the service (message time only), its final estimate scored against
 // the truth at the published frames. The rig YAML is not told the clock offsets.
 struct TableRun {
@@ -214,6 +149,50 @@ TableRun ReplayTableRig(const synth::SynthOptions& so, const std::string& name, 
     run.errors = planar::EvaluatePerspectiveSolution(est, TruthAtPublishedFrames(so, dir, run.estimate), /*fixed_scale=*/true);
   fs::remove_all(dir);
   return run;
+}
+
+// The same rig rendered with camera clock offsets of tens of ms that the service is not told: the live estimate is
+// refined in the perspective model (clock_perspective.h, docs/math.md §D.5) and applied; the offsets end within
+// 1 ms of the truth and the estimate meets the table-rig bounds.
+TEST(PerspectiveService, TableRigWithUntoldClockOffsets) {
+  synth::SynthOptions so = synth::PresetOptions("table");
+  so.duration_s = 10;
+  so.observation_noise_px = 0.2;
+  so.clock_offsets_us = {0, 23'000, -31'000, 38'000};
+  MemorySink sink, again;
+  const TableRun run = ReplayTableRig(so, "perspective_service_clock_test", &sink);
+  const planar::PlanarResult& estimate = run.estimate;
+  ASSERT_FALSE(sink.status.empty());
+  // The offsets applied are the same in a second replay (message time only). (The perspective window solves
+  // themselves differ between replays in the last bits of their RMS, before any clock estimate: not byte-identical.)
+#if !defined(__SANITIZE_ADDRESS__)  // the second replay only in the Release tree (minutes under ASan)
+  ReplayTableRig(so, "perspective_service_clock_test_again", &again);
+  ASSERT_EQ(again.status.size(), sink.status.size());
+  for (std::size_t i = 0; i < sink.status.size(); ++i) {
+    EXPECT_EQ(again.status[i].clock_offset_us, sink.status[i].clock_offset_us) << i;
+  }
+#endif
+  const reconstruct_status_t& st = sink.status.back();
+  double worst = 0.0;
+  for (std::size_t k = 1; k < 4; ++k) {
+    const double err = (st.clock_offset_us[k] - st.clock_offset_us[0]) - static_cast<double>(so.clock_offsets_us[k]);
+    std::printf("camera %zu: offset %.1f us (truth %ld), std %.1f us\n", k, st.clock_offset_us[k] - st.clock_offset_us[0],
+                static_cast<long>(so.clock_offsets_us[k]), st.clock_offset_std_us[k]);
+    worst = std::max(worst, std::abs(err));
+  }
+  std::printf("clock: %s; %s\n", st.clock_state.c_str(), st.clock_message.c_str());
+  std::printf("%s\n", estimate.BriefReport().c_str());
+  EXPECT_LE(worst, 1000.0);
+  ASSERT_TRUE(estimate.ok()) << estimate.message;
+  const planar::PerspectiveErrors& e = run.errors;
+  ASSERT_TRUE(e.valid) << e.message;
+  std::printf("untold offsets: %d frames; cameras: orientation max %.3f deg, position max %.1f mm; trajectory RMS "
+              "%.1f mm; reprojection RMS %.3f px\n", e.num_frames, e.camera_orientation_max_deg,
+              1000 * e.camera_position_max, 1000 * e.t_rms, estimate.rms_px);
+  EXPECT_LT(e.camera_orientation_max_deg, 0.3);
+  EXPECT_LT(e.camera_position_max, 0.010);
+  EXPECT_LT(e.t_rms, 0.003);
+  EXPECT_LT(estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
 }
 
 // Offsets beyond the synchroniser's tolerance (reconstruct.sync_tolerance_us, 40 ms): before the first estimate

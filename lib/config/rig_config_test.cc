@@ -103,6 +103,7 @@ reconstruct:
   warm_start: false
   live_async_solve: false
   live_refine_budget_ms: 40
+  live_solver_threads: 1
   solver:
     planar_max_iterations: 7
     planar_function_tolerance: 1.0e-5
@@ -136,6 +137,7 @@ void ExpectEveryReconstructKey(const ReconstructConfig& r) {
   EXPECT_FALSE(r.warm_start);
   EXPECT_FALSE(r.live_async_solve);
   EXPECT_EQ(r.live_refine_budget_ms, 40);
+  EXPECT_EQ(r.live_solver_threads, 1);
   EXPECT_EQ(r.solver.planar_max_iterations, 7);
   EXPECT_EQ(r.solver.planar_function_tolerance, 1e-5);
   EXPECT_EQ(r.solver.planar_parameter_tolerance, 1e-7);
@@ -156,7 +158,8 @@ TEST(RigConfig, ReconstructDefaultsArePrinted) {
   const ReconstructConfig d;
   EXPECT_EQ(c.reconstruct.merge_max_rms_px, d.merge_max_rms_px);
   const std::string yaml = RigConfigToYaml(c);
-  for (const char* key : {"merge_max_camera_rel: 0.3", "live_refine_budget_ms: 25", "refplane_near_plane: threshold",
+  for (const char* key : {"merge_max_camera_rel: 0.3", "live_refine_budget_ms: 25", "live_solver_threads: 2",
+                          "refplane_near_plane: threshold",
                           "planar_max_iterations: 10", "sync_max_delay_us: -1", "family: tag36h11"}) {
     EXPECT_NE(yaml.find(key), std::string::npos) << key << " not in\n" << yaml;
   }
@@ -172,6 +175,7 @@ TEST(RigConfig, ReconstructValuesAreBounded) {
   ExpectError("reconstruct: {refplane_max_object_frames: 61}", "refplane_max_object_frames");
   ExpectError("reconstruct: {status_period_us: 0}", "status_period_us");
   ExpectError("reconstruct: {live_refine_budget_ms: -1}", "live_refine_budget_ms");
+  ExpectError("reconstruct: {live_solver_threads: 0}", "live_solver_threads");
   ExpectError("reconstruct: {window: 6000, keyframe_history: 6000}", "window must be <= 5000");
   ExpectError("reconstruct: {solver: {refplane_near_plane: sometimes}}", "refplane_near_plane must be");
   ExpectError("reconstruct: {solver: {planar_max_iterations: 0}}", "planar_max_iterations");

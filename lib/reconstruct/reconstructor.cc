@@ -282,7 +282,10 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
   job->input = PlanarObservations(window_.history(), sel.indices, context_);
   job->options = PlanarOptions(rig_cfg_.reconstruct);
   UsePerspectiveWhereCalibrated(rig_cfg_, &job->options);  // intrinsics of every camera: docs/math.md §D.3
-  if (queue_.async()) job->options.time_budget_ms = rig_cfg_.reconstruct.live_refine_budget_ms;
+  if (queue_.async()) {  // live (replay and tests solve inline, one thread: bit-identical results)
+    job->options.time_budget_ms = rig_cfg_.reconstruct.live_refine_budget_ms;
+    job->options.perspective.num_threads = rig_cfg_.reconstruct.live_solver_threads;
+  }
   // Warm start (planar::PlanarPipelineOptions::initial); used only where the closed form is not degenerate.
   if (rig_cfg_.reconstruct.warm_start && job->options.refine) {
     job->options.initial = WarmStartFromRig(rig_.model, window_.history(), sel.indices, context_);

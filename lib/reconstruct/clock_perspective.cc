@@ -9,6 +9,20 @@
 
 namespace rigrecon::reconstruct {
 
+namespace {
+
+// One entry per camera of the job's problem, without an estimate (NaN offset and std): a failed estimate's cameras.
+std::vector<timesync::CameraTimeOffset> CamerasWithoutEstimate(const timesync::TimeOffsetProblem& problem) {
+  std::vector<timesync::CameraTimeOffset> out(problem.cameras.size());
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    out[k].id = problem.cameras[k].id;
+    out[k].offset_us = out[k].std_us = std::numeric_limits<double>::quiet_NaN();
+  }
+  return out;
+}
+
+}  // namespace
+
 bool AttachPerspectiveMotion(const RigModel& rig, const std::vector<FramePose>& poses,
                              const std::map<std::string, camera::CameraModel>& intrinsics, double max_offset_us,
                              ClockJob* job, int min_frames) {
@@ -76,11 +90,7 @@ void RefineClockJobInPerspective(ClockJob* job) {
                                                            -in.options.max_offset_us, in.options.max_offset_us);
     if (!scan.ok || !(scan.contrast >= in.options.min_scan_contrast)) {
       s = timesync::TimeOffsetSummary{};
-      s.cameras.resize(K);
-      for (std::size_t i = 0; i < K; ++i) {
-        s.cameras[i].id = job->problem.cameras[i].id;
-        s.cameras[i].offset_us = s.cameras[i].std_us = std::numeric_limits<double>::quiet_NaN();
-      }
+      s.cameras = CamerasWithoutEstimate(job->problem);
       s.status = scan.ok ? timesync::TimeOffsetStatus::kOffsetsUnobservable : timesync::TimeOffsetStatus::kTooFewPoints;
       s.message = scan.ok ? "perspective scan: camera '" + job->problem.cameras[k].id +
                                 "': the motion is (nearly) invariant under time shifts (docs/math.md §D.2)"
@@ -127,14 +137,7 @@ void EstimateClockJobFromTracks(ClockJob* job) {
     ps.offsets.message = std::string("internal error: ") + e.what();
   }
   job->summary = ps.offsets;
-  if (job->summary.cameras.empty()) {  // a start that failed before any camera: one entry per camera, no estimate
-    job->summary.cameras.resize(job->problem.cameras.size());
-    for (std::size_t k = 0; k < job->summary.cameras.size(); ++k) {
-      job->summary.cameras[k].id = job->problem.cameras[k].id;
-      job->summary.cameras[k].offset_us = std::numeric_limits<double>::quiet_NaN();
-      job->summary.cameras[k].std_us = std::numeric_limits<double>::quiet_NaN();
-    }
-  }
+  if (job->summary.cameras.empty()) job->summary.cameras = CamerasWithoutEstimate(job->problem);  // failed early
   job->summary.start_ms = ps.start_ms;
   job->summary.total_ms = ps.total_ms;
   job->summary.message = "from the tracks (docs/math.md §D.5)" +

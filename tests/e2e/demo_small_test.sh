@@ -10,7 +10,9 @@ out="$build/e2e-demo-small"
 export RIGRECON_BIN="$build/bin"   # the programs of the tree this test was built in (any build directory)
 rm -rf "$out"
 status=0
-"$src/tools/demo" --preset small --duration 9 --no-build --out "$out" || status=$?
+# 15 s: the live clock estimate (offsets untold) restarts the reconstruction a few seconds in; at 10 fps a 9 s run
+# left 3-4 windows after it and failed its bounds once on a loaded machine (fresh clone of ba03572, ctest -j2).
+"$src/tools/demo" --preset small --duration 15 --no-build --out "$out" || status=$?
 for f in planar_result.json groundtruth.json demo.lcm topview.png points.ply summary.json log_summary.json; do
   [[ -s "$out/$f" ]] || { echo "missing $out/$f"; status=1; }
 done

@@ -326,17 +326,48 @@ void ApplyPerspectiveGauge(double tag_size, PerspectivePlanarSolution* sol, doub
 
 namespace {
 
+// One coordinate of a parameter block held at its starting value: r = kGaugeWeight (x[i] - x0). The gauge
+// directions leave the reprojection cost unchanged, so at the optimum the residual is zero and the solution is the
+// one a SubsetManifold holding x[i] constant gives (docs/math.md §D.1 "Gauge in the solver"). Unlike the
+// manifold, every block keeps its 3-dimensional tangent: Ceres' Schur eliminator then runs its fixed-size
+// <2, 3, 3> kernels instead of the dynamic ones, and the row of this residual touches no eliminated block.
+class HeldCoordinate final : public ceres::SizedCostFunction<1, 3> {
+ public:
+  HeldCoordinate(int index, double value) : index_(index), value_(value) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    residuals[0] = kGaugeWeight * (parameters[0][index_] - value_);
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      for (int i = 0; i < 3; ++i) jacobians[0][i] = i == index_ ? kGaugeWeight : 0.0;
+    }
+    return true;
+  }
+
+ private:
+  // px per parameter unit: any positive weight gives the same optimum; this one keeps the held coordinate's
+  // column comparable with the reprojection columns after Ceres' Jacobi scaling.
+  static constexpr double kGaugeWeight = 1e6;
+  int index_;
+  double value_;
+};
+
+void HoldCoordinate(ceres::Problem* cp, double* block, int index) {
+  cp->AddResidualBlock(new HeldCoordinate(index, block[index]), nullptr, block);
+}
+
 // The gauge, held explicitly (docs/math.md §D.1): frame 0's pose (object frame relative to the rig frame);
 // camera 0's centre (rig origin, and camera 0's height) and its rotation about the axis (rig yaw); every other
-// camera's height; one translation coordinate of the frame farthest from frame 0 (scale).
-void AddGauge(ceres::Problem* cp, BaState* st) {
+// camera's height; one translation coordinate of the frame farthest from frame 0 (scale). Whole blocks are held
+// constant; single coordinates by HeldCoordinate, except a coordinate of a block that Schur elimination removes
+// (`eliminated_poses`: the frame poses are the eliminated blocks), where a row of size 1 would break the uniform
+// row structure the fixed-size kernels need: that one is held by a SubsetManifold.
+void AddGauge(ceres::Problem* cp, BaState* st, bool eliminated_poses) {
   const std::size_t K = st->C.size(), F = st->pose.size();
   cp->SetParameterBlockConstant(st->pose[0].data());
   if (K > 0) {
     cp->SetParameterBlockConstant(st->C[0].data());
-    cp->SetManifold(st->dw[0].data(), new ceres::SubsetManifold(3, {2}));
+    HoldCoordinate(cp, st->dw[0].data(), 2);
   }
-  for (std::size_t k = 1; k < K; ++k) cp->SetManifold(st->C[k].data(), new ceres::SubsetManifold(3, {2}));
+  for (std::size_t k = 1; k < K; ++k) HoldCoordinate(cp, st->C[k].data(), 2);
   std::size_t far = 0;
   double far_d = -1.0;
   int far_c = 1;
@@ -348,7 +379,13 @@ void AddGauge(ceres::Problem* cp, BaState* st) {
       far_c = std::abs(dx) >= std::abs(dy) ? 1 : 2;
     }
   }
-  if (far > 0 && far_d > 0.0) cp->SetManifold(st->pose[far].data(), new ceres::SubsetManifold(3, {far_c}));
+  if (far > 0 && far_d > 0.0) {
+    if (eliminated_poses) {
+      cp->SetManifold(st->pose[far].data(), new ceres::SubsetManifold(3, {far_c}));
+    } else {
+      HoldCoordinate(cp, st->pose[far].data(), far_c);
+    }
+  }
 }
 
 // Bundle adjustment of every camera (only_camera < 0) or of one camera's pose and points with the motion held
@@ -395,9 +432,9 @@ bool Adjust(const PerspectivePlanarProblem& problem, const PerspectivePlanarOpti
 
   if (one) {
     for (std::size_t f = 0; f < F; ++f) cp.SetParameterBlockConstant(st.pose[f].data());
-    cp.SetManifold(st.C[static_cast<std::size_t>(only_camera)].data(), new ceres::SubsetManifold(3, {2}));
+    HoldCoordinate(&cp, st.C[static_cast<std::size_t>(only_camera)].data(), 2);
   } else {
-    AddGauge(&cp, &st);
+    AddGauge(&cp, &st, !eliminate_points);
   }
 
 
@@ -416,6 +453,7 @@ bool Adjust(const PerspectivePlanarProblem& problem, const PerspectivePlanarOpti
   ceres::Solve(so, &cp, &cs);
   report->message = cs.BriefReport();
   report->iterations = static_cast<int>(cs.iterations.size());
+  report->schur_structure = cs.schur_structure_used;
   const double count = static_cast<double>((one ? st.S[static_cast<std::size_t>(only_camera)].size() : N) * F);
   report->initial_rms_px = std::sqrt(2.0 * cs.initial_cost / std::max(count, 1.0));
   report->time_ms = Ms(t0, Clock::now());

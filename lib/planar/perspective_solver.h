@@ -118,6 +118,9 @@ struct PerspectiveRefineReport {
   int iterations = 0;
   double time_ms = 0.0;
   std::string message;
+  // Ceres' Schur structure "row,e,f" used by the linear solver ("2,3,3": the fixed-size kernels; a "d" is a
+  // dynamic size, the slow path). A diagnostic that the gauge kept every block 3-dimensional (docs/math.md §D.1).
+  std::string schur_structure;
 };
 bool RefinePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const PerspectivePlanarOptions& options,
                                    int max_iterations, PerspectivePlanarSolution* solution,

@@ -105,7 +105,7 @@ void CheckKnownKeys(const YAML::Node& node, const std::set<std::string>& known, 
   X(refplane_check_visibility) X(refplane_near_plane) X(refplane_near_plane_threshold)                        \
   X(refplane_reweight_max_iterations)
 #define RIGRECON_CLOCK_ESTIMATION_FIELDS(X)                                                                    \
-  X(estimate) X(period_us) X(history_us) X(min_history_us) X(max_points) X(apply_max_std_us)                   \
+  X(estimate) X(period_us) X(verified_period_us) X(history_us) X(min_history_us) X(max_points) X(apply_max_std_us)                   \
   X(apply_min_change_us) X(restart_min_change_us) X(max_offset_us) X(jump_threshold_us)
 #define RIGRECON_FIELD_NAME(field) #field,
 
@@ -306,6 +306,7 @@ void ReconstructConfig::CheckService() const {
 void ClockEstimationConfig::Check() const {
   constexpr int64_t kSecond = 1'000'000;  // µs
   CheckRange("reconstruct.clock.period_us", period_us, kSecond / 10, 3600 * kSecond);
+  CheckRange("reconstruct.clock.verified_period_us", verified_period_us, kSecond / 10, 3600 * kSecond);
   CheckRange("reconstruct.clock.history_us", history_us, kSecond, 600 * kSecond);
   CheckRange("reconstruct.clock.min_history_us", min_history_us, int64_t{0}, history_us);
   CheckRange("reconstruct.clock.max_points", max_points, 1, 1000);

@@ -71,6 +71,7 @@ struct RealtimeSolverConfig {
 struct ClockEstimationConfig {
   bool estimate = true;                    // estimate the offsets live (false: the configured ones stay)
   int64_t period_us = 2'000'000;           // µs of message time between estimates, 100 ms..1 h
+  int64_t verified_period_us = 8'000'000;  // ... once an estimate has been applied or confirmed, 100 ms..1 h
   int64_t history_us = 8'000'000;          // µs: raw samples of this span (newest) enter an estimate, 1 s..10 min
   int64_t min_history_us = 3'000'000;      // µs: a camera joins once it has samples over this span, 0..history_us
   int max_points = 12;                     // tracks per camera (spread over the tags), 1..1000

@@ -182,6 +182,7 @@ TEST(RigConfig, ReconstructValuesAreBounded) {
   ExpectError("reconstruct: {solver: {planar_tolerance: 1}}", "unknown key 'planar_tolerance'");
   ExpectError("reconstruct: {merge_gate: 1}", "unknown key 'merge_gate'");
   ExpectError("reconstruct: {clock: {period_us: 10}}", "reconstruct.clock.period_us");
+  ExpectError("reconstruct: {clock: {verified_period_us: 4000000000}}", "reconstruct.clock.verified_period_us");
   ExpectError("reconstruct: {clock: {min_history_us: 9000000}}", "reconstruct.clock.min_history_us");
   ExpectError("reconstruct: {clock: {apply_max_std_us: 0}}", "apply_max_std_us must be positive");
   ExpectError("reconstruct: {clock: {jump_threshold_us: .nan}}", "jump_threshold_us");
@@ -191,9 +192,10 @@ TEST(RigConfig, ReconstructValuesAreBounded) {
 TEST(RigConfig, ClockEstimationKeysParseAndPrint) {
   const RigConfig c = ParseRigConfig(
       "cameras: [{id: cam0, source: cam0}]\nreconstruct: {clock: {estimate: false, period_us: 5000000, max_points: 20,"
-      " apply_max_std_us: 300}}", "/x");
+      " apply_max_std_us: 300, verified_period_us: 30000000}}", "/x");
   EXPECT_FALSE(c.reconstruct.clock.estimate);
   EXPECT_EQ(c.reconstruct.clock.period_us, 5'000'000);
+  EXPECT_EQ(c.reconstruct.clock.verified_period_us, 30'000'000);
   EXPECT_EQ(c.reconstruct.clock.max_points, 20);
   EXPECT_EQ(c.reconstruct.clock.apply_max_std_us, 300);
   EXPECT_EQ(c.reconstruct.clock.history_us, ClockEstimationConfig{}.history_us);

@@ -130,6 +130,10 @@ std::optional<int64_t> ClockEstimator::Observe(int k, int64_t camera_utime, int6
 
   newest_rig_utime_ = std::max(newest_rig_utime_, camera_utime - cam.offset_us);
   if (next_due_utime_ == 0) next_due_utime_ = newest_rig_utime_ + cfg_.min_history_us;
+  // A camera that jumped is re-estimated as soon as it has min_history_us of new samples, not a verified period
+  // later.
+  if (cam.state == "jump" && s.frames.size() == 1)
+    next_due_utime_ = std::min(next_due_utime_, newest_rig_utime_ + cfg_.min_history_us + cfg_.period_us);
   return moved;
 }
 
@@ -138,7 +142,10 @@ bool ClockEstimator::Due() const {
 }
 
 std::shared_ptr<ClockJob> ClockEstimator::Prepare() {
-  next_due_utime_ = newest_rig_utime_ + cfg_.period_us;
+  // Once the offsets in use are verified and no camera is re-estimating after a jump, estimates only watch for
+  // drift: every verified_period_us instead of period_us (docs/math.md §D.5 "Schedule").
+  const bool settled = verified_ && state_ != "jump";
+  next_due_utime_ = newest_rig_utime_ + (settled ? cfg_.verified_period_us : cfg_.period_us);
   auto job = std::make_shared<ClockJob>();
   for (std::size_t k = 0; k < cams_.size(); ++k) {
     const Stream& s = streams_[k];

@@ -9,7 +9,8 @@
 // reference of an estimate is the first camera (configuration order) with data; its offset defines the rig
 // clock and is never changed by an estimate.
 //
-// Schedule: an estimate is due every `period_us` of message time (deterministic in replay); Prepare (loop
+// Schedule: an estimate is due every `period_us` of message time (deterministic in replay), every
+// `verified_period_us` once an estimate has been applied or confirmed and no camera is in "jump"; Prepare (loop
 // thread) copies the problem, Execute (the SolveQueue's clock lane: never the window solves' thread) runs the
 // estimator, Complete (loop thread) decides:
 //   - not OK (degenerate motion, bound reached, ...): reported (state unobservable / failed), not applied;

@@ -140,6 +140,41 @@ TEST(ClockEstimator, ClockStepIsDetectedMovedAndReestimated) {
   for (std::size_t k = 1; k < 4; ++k) EXPECT_LE(std::abs(RelativeError(est, so, k)), 5.0) << k;
 }
 
+// Schedule (docs/math.md §D.5): every period_us until an estimate is applied or confirmed, then every
+// verified_period_us; a clock step brings the next estimate forward again.
+TEST(ClockEstimator, VerifiedOffsetsAreWatchedLessOften) {
+  SceneOptions so;
+  so.duration_s = 40;
+  so.clock_offset_us = {0, 21'000, -33'000, 14'000};
+  constexpr int64_t kStep = 45'000;
+  so.clock_steps = {{2, 24.0, kStep}};
+  const SyntheticRig rig(so);
+  config::ClockEstimationConfig c;
+  c.period_us = 2'000'000;
+  c.verified_period_us = 8'000'000;
+  ClockEstimator est = MakeEstimator(rig, c);
+  const Fed fed = Feed(rig.frames(), so.start_utime, &est);
+  ASSERT_GE(fed.decisions.size(), 4u);
+  const auto& t = fed.decision_utime;
+  // 3.5 s: the first estimate (unobservable yet), 5.5 s: applied, 7.5 s: prepared before that one completed.
+  EXPECT_LE(t[0], 4'000'000);  // once min_history_us of samples are held
+  EXPECT_NEAR(static_cast<double>(t[1] - t[0]), 2e6, 1e5);  // period_us until verified
+  EXPECT_NEAR(static_cast<double>(t[2] - t[1]), 2e6, 1e5);
+  int verified_gaps = 0;
+  for (std::size_t i = 3; i < t.size() && t[i] < 24'000'000; ++i, ++verified_gaps)
+    EXPECT_NEAR(static_cast<double>(t[i] - t[i - 1]), 8e6, 1e5) << i;  // then verified_period_us
+  EXPECT_GE(verified_gaps, 1);
+  // After the step at 24 s: the camera is re-estimated within min_history_us + period_us, not 8 s later.
+  std::size_t after = 0;
+  while (after < t.size() && t[after] < 24'000'000) ++after;
+  ASSERT_LT(after, t.size());
+  EXPECT_LE(t[after] - 24'000'000, c.min_history_us + c.period_us + 100'000);
+  EXPECT_EQ(est.cameras()[2].state, "estimated");
+  so.clock_offset_us[2] += kStep;
+  for (std::size_t k = 1; k < 4; ++k) EXPECT_LE(std::abs(RelativeError(est, so, k)), 5.0) << k;
+  EXPECT_LE(t.size(), 9u);  // about 19 at period_us throughout
+}
+
 TEST(ClockEstimator, DisabledEstimatesNothing) {
   SceneOptions so;
   so.duration_s = 6;

@@ -356,10 +356,11 @@ void HoldCoordinate(ceres::Problem* cp, double* block, int index) {
 
 // The gauge, held explicitly (docs/math.md §D.1): frame 0's pose (object frame relative to the rig frame);
 // camera 0's centre (rig origin, and camera 0's height) and its rotation about the axis (rig yaw); every other
-// camera's height; one translation coordinate of the frame farthest from frame 0 (scale). Whole blocks are held
-// constant; single coordinates by HeldCoordinate, except a coordinate of a block that Schur elimination removes
-// (`eliminated_poses`: the frame poses are the eliminated blocks), where a row of size 1 would break the uniform
-// row structure the fixed-size kernels need: that one is held by a SubsetManifold.
+// camera's height; the scale by one translation coordinate: of the frame farthest from frame 0 or, when the frame
+// poses are the blocks Schur elimination removes (`eliminated_poses`), of the camera centre farthest from camera
+// 0's in the plane (a one-row residual on an eliminated block would break the uniform row structure the
+// fixed-size kernels need; with a single camera that frame coordinate is held by a SubsetManifold instead).
+// Whole blocks are held constant, single coordinates by HeldCoordinate.
 void AddGauge(ceres::Problem* cp, BaState* st, bool eliminated_poses) {
   const std::size_t K = st->C.size(), F = st->pose.size();
   cp->SetParameterBlockConstant(st->pose[0].data());
@@ -368,6 +369,24 @@ void AddGauge(ceres::Problem* cp, BaState* st, bool eliminated_poses) {
     HoldCoordinate(cp, st->dw[0].data(), 2);
   }
   for (std::size_t k = 1; k < K; ++k) HoldCoordinate(cp, st->C[k].data(), 2);
+  if (eliminated_poses) {
+    std::size_t cam = 0;
+    int cam_c = 0;
+    double cam_d = 0.0;
+    for (std::size_t k = 1; k < K; ++k)
+      for (int c = 0; c < 2; ++c) {
+        const double d = std::abs(st->C[k][static_cast<std::size_t>(c)] - st->C[0][static_cast<std::size_t>(c)]);
+        if (d > cam_d) {
+          cam_d = d;
+          cam = k;
+          cam_c = c;
+        }
+      }
+    if (cam > 0) {
+      HoldCoordinate(cp, st->C[cam].data(), cam_c);
+      return;
+    }
+  }
   std::size_t far = 0;
   double far_d = -1.0;
   int far_c = 1;
@@ -409,9 +428,10 @@ bool Adjust(const PerspectivePlanarProblem& problem, const PerspectivePlanarOpti
   // Schur elimination of the points or of the frame poses, whichever leaves the smaller reduced system (as in
   // planar_refine.cc).
   const double Fd = static_cast<double>(F), Nd = static_cast<double>(N), Kd = static_cast<double>(K);
-  const bool eliminate_points = Nd * (Fd + 2) * (Fd + 2) <= Fd * (Nd + 2 * Kd) * (Nd + 2 * Kd);
-  auto* ordering = new ceres::ParameterBlockOrdering;
+  // One camera under a fixed motion: the poses are constant, so its points are the blocks to eliminate.
   const bool one = only_camera >= 0;
+  const bool eliminate_points = one || Nd * (Fd + 2) * (Fd + 2) <= Fd * (Nd + 2 * Kd) * (Nd + 2 * Kd);
+  auto* ordering = new ceres::ParameterBlockOrdering;
   for (std::size_t k = 0; k < K; ++k) {
     if (one && k != static_cast<std::size_t>(only_camera)) continue;
     const Eigen::MatrixXd& W = obs.cameras[k].W;

@@ -114,55 +114,73 @@ TEST(PerspectiveSolver, NoiseAgainstTruthStartedOptimum) {
 // of the farthest frame) while the rest moves, reaches the optimum of a start at the truth, and runs Ceres'
 // fixed-size Schur kernels (every block 3-dimensional: the gauge is not made of subset manifolds).
 TEST(PerspectiveSolver, GaugeHeldWithFixedSizeSchurKernels) {
-  PerspectiveSceneOptions o = Options({4, 20, 60, 4.0, 100, SceneLens::kMixed, SceneMotion::kSpread, 21});
-  o.noise_sigma_px = 0.5;
-  const PerspectiveScene scene = MakePerspectiveScene(o);
-  PerspectivePlanarSolution from_truth = scene.truth;
-  PerspectiveRefineReport rep;
-  ASSERT_TRUE(RefinePerspectivePlanarMotion(scene.problem, {}, 100, &from_truth, &rep)) << rep.message;
-  EXPECT_EQ(rep.schur_structure, "2,3,3");
+  // 20 points per camera: the points are eliminated, the scale held by the far frame's coordinate; 3 points per
+  // camera (as on the table rig's windows): the poses are eliminated, the scale held by a camera centre's.
+  for (const int points : {20, 3}) {
+    SCOPED_TRACE(std::to_string(points) + " points per camera");
+    PerspectiveSceneOptions o = Options({4, points, 60, 4.0, 100, SceneLens::kMixed, SceneMotion::kSpread, 21});
+    o.noise_sigma_px = 0.5;
+    const PerspectiveScene scene = MakePerspectiveScene(o);
+    PerspectivePlanarSolution from_truth = scene.truth;
+    PerspectiveRefineReport rep;
+    ASSERT_TRUE(RefinePerspectivePlanarMotion(scene.problem, {}, 100, &from_truth, &rep)) << rep.message;
+    EXPECT_EQ(rep.schur_structure, "2,3,3");
 
-  // Perturb everything but the gauge: camera yaw (about the axis) of camera 0, heights and frame 0 stay.
-  PerspectivePlanarSolution start = from_truth;
-  for (Eigen::Index f = 1; f < start.angle.size(); ++f) {
-    start.angle[f] += 0.002 * std::sin(3.0 * static_cast<double>(f));
-    start.t.col(f) += 0.003 * Eigen::Vector2d(std::cos(static_cast<double>(f)), std::sin(2.0 * static_cast<double>(f)));
-  }
-  auto centre = [](const PerspectiveCameraSolution& c) -> Eigen::Vector3d {
-    return -c.T_camera_rig.topLeftCorner<3, 3>().transpose() * c.T_camera_rig.topRightCorner<3, 1>();
-  };
-  for (std::size_t k = 1; k < start.cameras.size(); ++k) {
-    auto& T = start.cameras[k].T_camera_rig;
-    const Eigen::Vector3d C = centre(start.cameras[k]) + Eigen::Vector3d(0.01, -0.02, 0.0);
-    T.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>() * Eigen::AngleAxisd(0.003, Eigen::Vector3d(1, 2, 3).normalized());
-    T.topRightCorner<3, 1>() = -T.topLeftCorner<3, 3>() * C;
-    start.cameras[k].points.array() += 0.002;
-  }
-  Eigen::Index far = 1;
-  for (Eigen::Index f = 1; f < start.angle.size(); ++f)
-    if ((start.t.col(f) - start.t.col(0)).norm() > (start.t.col(far) - start.t.col(0)).norm()) far = f;
-  const Eigen::Vector2d d_far = start.t.col(far) - start.t.col(0);
-  const int far_c = std::abs(d_far.x()) >= std::abs(d_far.y()) ? 0 : 1;
+    // Perturb everything but the gauge.
+    PerspectivePlanarSolution start = from_truth;
+    for (Eigen::Index f = 1; f < start.angle.size(); ++f) {
+      start.angle[f] += 0.002 * std::sin(3.0 * static_cast<double>(f));
+      start.t.col(f) += 0.003 * Eigen::Vector2d(std::cos(static_cast<double>(f)), std::sin(2.0 * static_cast<double>(f)));
+    }
+    auto centre = [](const PerspectiveCameraSolution& c) -> Eigen::Vector3d {
+      return -c.T_camera_rig.topLeftCorner<3, 3>().transpose() * c.T_camera_rig.topRightCorner<3, 1>();
+    };
+    for (std::size_t k = 1; k < start.cameras.size(); ++k) {
+      auto& T = start.cameras[k].T_camera_rig;
+      const Eigen::Vector3d C = centre(start.cameras[k]) + Eigen::Vector3d(0.01, -0.02, 0.0);
+      T.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>() * Eigen::AngleAxisd(0.003, Eigen::Vector3d(1, 2, 3).normalized());
+      T.topRightCorner<3, 1>() = -T.topLeftCorner<3, 3>() * C;
+      start.cameras[k].points.array() += 0.002;
+    }
+    Eigen::Index far = 1;
+    for (Eigen::Index f = 1; f < start.angle.size(); ++f)
+      if ((start.t.col(f) - start.t.col(0)).norm() > (start.t.col(far) - start.t.col(0)).norm()) far = f;
+    const Eigen::Vector2d d_far = start.t.col(far) - start.t.col(0);
+    const int far_c = std::abs(d_far.x()) >= std::abs(d_far.y()) ? 0 : 1;
+    std::size_t cam = 1;
+    int cam_c = 0;
+    for (std::size_t k = 1; k < start.cameras.size(); ++k)
+      for (int c = 0; c < 2; ++c)
+        if (std::abs(centre(start.cameras[k])[c] - centre(start.cameras[0])[c]) >
+            std::abs(centre(start.cameras[cam])[cam_c] - centre(start.cameras[0])[cam_c])) {
+          cam = k;
+          cam_c = c;
+        }
 
-  PerspectivePlanarSolution sol = start;
-  ASSERT_TRUE(RefinePerspectivePlanarMotion(scene.problem, {}, 100, &sol, &rep)) << rep.message;
-  EXPECT_EQ(rep.schur_structure, "2,3,3");
-  EXPECT_GT(rep.initial_rms_px, 2.0 * rep.final_rms_px);  // the start was off, the refinement moved it
-  EXPECT_NEAR(rep.final_rms_px, PerspectiveReprojectionRms(scene.problem, from_truth), 1e-6);
-  EXPECT_EQ(sol.angle[0], start.angle[0]);
-  EXPECT_EQ(sol.t.col(0), start.t.col(0));
-  EXPECT_NEAR(sol.t(far_c, far), start.t(far_c, far), 1e-9);
-  EXPECT_LE((centre(sol.cameras[0]) - centre(start.cameras[0])).norm(), 1e-12);
-  for (std::size_t k = 0; k < sol.cameras.size(); ++k)
-    EXPECT_NEAR(centre(sol.cameras[k]).z(), centre(start.cameras[k]).z(), 1e-9) << "camera " << k;
-  // Camera 0's rotation about the axis (e3 in the rig frame): its forward direction's azimuth is held.
-  auto azimuth = [](const PerspectiveCameraSolution& c) {
-    const Eigen::Vector3d z = c.T_camera_rig.topLeftCorner<3, 3>().row(2).transpose();  // optical axis in rig
-    return std::atan2(z.y(), z.x());
-  };
-  EXPECT_NEAR(azimuth(sol.cameras[0]), azimuth(start.cameras[0]), 1e-6);
-  // ... and the rest moved: camera 1's centre in the plane.
-  EXPECT_GT((centre(sol.cameras[1]) - centre(start.cameras[1])).head<2>().norm(), 1e-3);
+    PerspectivePlanarSolution sol = start;
+    ASSERT_TRUE(RefinePerspectivePlanarMotion(scene.problem, {}, 100, &sol, &rep)) << rep.message;
+    EXPECT_EQ(rep.schur_structure, "2,3,3");
+    EXPECT_GT(rep.initial_rms_px, 2.0 * rep.final_rms_px);  // the start was off, the refinement moved it
+    EXPECT_NEAR(rep.final_rms_px, PerspectiveReprojectionRms(scene.problem, from_truth), 1e-6);
+    EXPECT_EQ(sol.angle[0], start.angle[0]);
+    EXPECT_EQ(sol.t.col(0), start.t.col(0));
+    EXPECT_LE((centre(sol.cameras[0]) - centre(start.cameras[0])).norm(), 1e-12);
+    for (std::size_t k = 0; k < sol.cameras.size(); ++k)
+      EXPECT_NEAR(centre(sol.cameras[k]).z(), centre(start.cameras[k]).z(), 1e-9) << "camera " << k;
+    if (points == 20) {
+      EXPECT_NEAR(sol.t(far_c, far), start.t(far_c, far), 1e-9);
+    } else {
+      EXPECT_NEAR(centre(sol.cameras[cam])[cam_c], centre(start.cameras[cam])[cam_c], 1e-9);
+    }
+    // Camera 0's rotation about the axis (e3 in the rig frame): its optical axis' azimuth is held.
+    auto azimuth = [](const PerspectiveCameraSolution& c) {
+      const Eigen::Vector3d z = c.T_camera_rig.topLeftCorner<3, 3>().row(2).transpose();  // optical axis in rig
+      return std::atan2(z.y(), z.x());
+    };
+    EXPECT_NEAR(azimuth(sol.cameras[0]), azimuth(start.cameras[0]), 1e-6);
+    // ... and the rest moved: camera 1's centre in the plane.
+    EXPECT_GT((centre(sol.cameras[1]) - centre(start.cameras[1])).head<2>().norm(), 1e-3);
+  }
 }
 
 // Tag corners: metres from the tag size; generic ids: arbitrary units, said so.

@@ -79,8 +79,12 @@ class Reader {
   std::vector<double> Matrix(const YAML::Node& n, const std::string& field, int rows, int cols) const {
     std::vector<double> data;
     if (n.IsMap()) {
+      // Bounded before they are multiplied (fuzz_calibration found rows × cols overflowing int): no calibration
+      // matrix or coefficient vector has more than 64 rows or columns.
       const int r = Int(Required(n, "rows", field), field + ".rows");
       const int c = Int(Required(n, "cols", field), field + ".cols");
+      if (r < 1 || r > 64) Fail(field + ".rows", std::to_string(r) + " is not in 1..64");
+      if (c < 1 || c > 64) Fail(field + ".cols", std::to_string(c) + " is not in 1..64");
       if (Has(n, "dt")) {
         const std::string dt = String(n["dt"], field + ".dt");
         if (dt != "d" && dt != "f") Fail(field + ".dt", "'" + dt + "' is not a floating-point type (d or f)");

@@ -232,6 +232,10 @@ TEST(CalibrationErrors, NameTheFileAndTheField) {
       {"cam0:\n  camera_model: pinhole\n  intrinsics: [500, 500, 320, 240]\n  distortion_model: none\n"
        "  resolution: [640, 422222222222222222222222222222222222222222222222222222222222222222222222222222222222222]\n",
        "cam0.resolution: expected [width, height], integers in 1..16384"},
+      // Found by fuzz_calibration (fuzz/corpus/fuzz_calibration/opencv_rows_times_cols_overflow): rows × cols of
+      // 1777774 × 3203 overflowed int before the data's length was compared with it.
+      {"camera_matrix:\n  rows: 1777774\n  cols: 3203\n  data: [410.5, 0,  0, 1]\n", "camera_matrix.rows: 1777774 is not in 1..64"},
+      {"camera_matrix:\n  rows: 3\n  cols: -3\n  data: [410.5, 0,  0, 1]\n", "camera_matrix.cols: -3 is not in 1..64"},
   };
   for (const Case& c : cases) {
     const std::string path = TempPath("broken.yaml");

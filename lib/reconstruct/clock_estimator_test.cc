@@ -117,13 +117,18 @@ TEST(ClockEstimator, DegenerateMotionReportedNotApplied) {
   }
 }
 
-TEST(ClockEstimator, ClockStepIsDetectedMovedAndReestimated) {
+// Camera 2's host clock steps forward by kStep at `step_s` (its frames keep their seq).
+constexpr int64_t kStep = 45'000;
+SceneOptions ClockStepScene(double duration_s, double step_s) {
   SceneOptions so;
-  so.duration_s = 16;
+  so.duration_s = duration_s;
   so.clock_offset_us = {0, 21'000, -33'000, 14'000};
-  // Camera 2's host clock steps forward by 45 ms at 8 s (its frames keep their seq).
-  constexpr int64_t kStep = 45'000;
-  so.clock_steps = {{2, 8.0, kStep}};
+  so.clock_steps = {{2, step_s, kStep}};
+  return so;
+}
+
+TEST(ClockEstimator, ClockStepIsDetectedMovedAndReestimated) {
+  SceneOptions so = ClockStepScene(16, 8.0);
   const SyntheticRig rig(so);
   ClockEstimator est = MakeEstimator(rig);
   const Fed fed = Feed(rig.frames(), so.start_utime, &est);
@@ -143,11 +148,7 @@ TEST(ClockEstimator, ClockStepIsDetectedMovedAndReestimated) {
 // Schedule (docs/math.md §D.5): every period_us until an estimate is applied or confirmed, then every
 // verified_period_us; a clock step brings the next estimate forward again.
 TEST(ClockEstimator, VerifiedOffsetsAreWatchedLessOften) {
-  SceneOptions so;
-  so.duration_s = 40;
-  so.clock_offset_us = {0, 21'000, -33'000, 14'000};
-  constexpr int64_t kStep = 45'000;
-  so.clock_steps = {{2, 24.0, kStep}};
+  SceneOptions so = ClockStepScene(40, 24.0);
   const SyntheticRig rig(so);
   config::ClockEstimationConfig c;
   c.period_us = 2'000'000;

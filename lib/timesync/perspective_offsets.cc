@@ -228,7 +228,7 @@ bool RefineOffsetsInBundleAdjustment(const TimeOffsetProblem& problem,
   std::vector<std::vector<std::pair<double, int>>> used(K);  // per camera: (tau, segment) of each sample in the build
   std::unique_ptr<ceres::Problem> cp;
   std::unique_ptr<MotionCurve> curve;
-  std::vector<int> samples(K, 0), points(K, 0);
+  std::vector<int> samples(K, 0), points(K, 0), behind(K, 0);  // behind: points left out (not in front)
   int total_iterations = 0, builds = 0;
   for (bool changed = true; changed && builds < 4; ++builds) {
     changed = false;
@@ -246,20 +246,42 @@ bool RefineOffsetsInBundleAdjustment(const TimeOffsetProblem& problem,
       used[k].clear();
       const double d_us = 1000.0 * st.d_ms[k];
       std::vector<bool> used_point(st.S[k].size(), false);
+      behind[k] = 0;
       for (const PointTrack& pt : problem.cameras[k].points) {
         const auto it = column[k].find(pt.id);
         if (it == column[k].end()) continue;
         double* s = st.S[k][static_cast<std::size_t>(it->second)].data();
+        // A point whose image cannot be formed at the current state for one of its samples (behind the camera, or
+        // not finite) is left out of this build: a start from the tracks can place a point seen briefly at a grazing
+        // angle behind its camera, and Ceres cannot start from an infeasible point (measured on the table rig's
+        // first 5 s: 2 of 100 points, "Residual and Jacobian evaluation failed"). Its other samples go with it, so
+        // that every point in the adjustment has positive depth in its camera.
+        std::vector<std::pair<OffsetReprojection*, std::pair<double, int>>> candidates;
+        bool feasible = true;
         for (const TrackSample& smp : pt.samples) {
           const double tau = static_cast<double>(smp.utime - curve->origin());
           if (tau - d_us < curve->first_time() || tau - d_us > curve->last_time()) continue;
           if (!std::isfinite(smp.u) || !std::isfinite(smp.v)) continue;
           const int seg = curve->Segment(tau - d_us), lo = curve->Window(seg);
           auto* functor = new OffsetReprojection(curve.get(), seg, tau, smp.u, smp.v, &intrinsics[k], st.R0[k]);
+          candidates.push_back({functor, {tau, seg}});
+          const auto pose = [&](int j) { return st.pose[static_cast<std::size_t>(lo + j)].data(); };
+          double r[2];
+          feasible = feasible && (*functor)(pose(0), pose(1), pose(2), pose(3), pose(4), pose(5), &st.d_ms[k],
+                                            st.dw[k].data(), st.C[k].data(), s, r) &&
+                     std::isfinite(r[0]) && std::isfinite(r[1]);
+        }
+        if (!feasible) {
+          for (auto& c : candidates) delete c.first;
+          if (!candidates.empty()) ++behind[k];
+          continue;
+        }
+        for (auto& [functor, ts] : candidates) {
+          const int lo = curve->Window(ts.second);
           std::vector<double*> blocks;
           for (int j = 0; j < MotionCurve::kWindow; ++j) blocks.push_back(st.pose[static_cast<std::size_t>(lo + j)].data());
           blocks.insert(blocks.end(), {&st.d_ms[k], st.dw[k].data(), st.C[k].data(), s});
-          used[k].emplace_back(tau, seg);
+          used[k].push_back(ts);
           auto* cost = new ceres::AutoDiffCostFunction<OffsetReprojection, 2, 3, 3, 3, 3, 3, 3, 1, 3, 3, 3>(functor);
           cp->AddResidualBlock(cost, nullptr, blocks);
           ++samples[k];
@@ -421,6 +443,12 @@ bool RefineOffsetsInBundleAdjustment(const TimeOffsetProblem& problem,
     c.T_camera_rig.topRightCorner<3, 1>() = -R * Eigen::Vector3d(st.C[k][0], st.C[k][1], st.C[k][2]);
     for (std::size_t n = 0; n < st.S[k].size(); ++n)
       for (int i = 0; i < 3; ++i) c.points(i, static_cast<Eigen::Index>(n)) = st.S[k][n][static_cast<std::size_t>(i)];
+  }
+  int left_out = 0;
+  for (int b : behind) left_out += b;
+  if (left_out > 0) {
+    summary->message += std::string(summary->message.empty() ? "" : "; ") + std::to_string(left_out) +
+                        " point track(s) left out: not in front of their camera at the start";
   }
   summary->total_ms = summary->refine_ms = MsSince(t0);
   return summary->IsOk();

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <random>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "timesync/perspective_offsets_testing.h"
@@ -89,6 +90,36 @@ TEST(PerspectiveOffsets, DegenerateMotionsReported) {
       EXPECT_EQ(s.status, TimeOffsetStatus::kOffsetsUnobservable) << s.BriefReport();
     }
   }
+}
+
+// A start whose point lies behind its camera (the live service's start from the first 5 s of the table rig's tracks
+// placed 2 of 100 briefly seen points there): the point is left out and named in the message, the rest of the
+// adjustment recovers the offsets as exactly as without it. It failed "Residual and Jacobian evaluation failed"
+// (NUMERICAL_FAILURE) before, since Ceres cannot start from an infeasible point.
+TEST(PerspectiveOffsets, PointBehindItsCameraAtTheStartIsLeftOut) {
+  PerspectiveSyncSceneOptions o = TableRig({0, 23'456, -31'234, 41'111}, {0.0, 0.37, 0.81, 0.5}, 3);
+  o.duration_s = 4.0;
+  const PerspectiveSyncScene scene = MakePerspectiveSyncScene(o);
+  PerspectiveOffsetOptions po;
+  po.Check();
+  planar::PerspectivePlanarSolution start = scene.truth;
+  // Camera 1's first point, moved 0.3 units behind the camera at frame 0 (rig frame: X = [Rz(al) s_xy + t; s_z]).
+  planar::PerspectiveCameraSolution& cam = start.cameras[1];
+  const Eigen::Matrix3d R = cam.T_camera_rig.topLeftCorner<3, 3>();
+  const Eigen::Vector3d C = -R.transpose() * cam.T_camera_rig.topRightCorner<3, 1>();
+  const Eigen::Vector3d X = C - 0.3 * R.transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector2d s_xy = Eigen::Rotation2Dd(-start.angle[0]) * (X.head<2>() - start.t.col(0));
+  cam.points.col(0) = Eigen::Vector3d(s_xy.x(), s_xy.y(), X.z());
+  ASSERT_LT((cam.T_camera_rig * Eigen::Vector4d(X.x(), X.y(), X.z(), 1.0)).z(), 0.0);
+  std::vector<double> offsets = scene.true_offset_us;
+  for (std::size_t k = 1; k < offsets.size(); ++k) offsets[k] += 2000.0;
+  TimeOffsetSummary s;
+  ASSERT_TRUE(RefineOffsetsInBundleAdjustment(scene.problem, scene.intrinsics, po, 0, &start, &offsets, &s))
+      << s.BriefReport();
+  EXPECT_NE(s.message.find("1 point track(s) left out"), std::string::npos) << s.message;
+  EXPECT_EQ(s.cameras[1].num_points, 7);
+  EXPECT_EQ(s.cameras[2].num_points, 8);
+  for (std::size_t k = 1; k < offsets.size(); ++k) EXPECT_NEAR(offsets[k], scene.true_offset_us[k], 1.0) << k;
 }
 
 }  // namespace

@@ -3,7 +3,7 @@
 # synthetic tag frames in real time (reconstruct_live_feeder), the service with the rig's default window
 # (F 60, S 10, history 600). Prints the service's own summary (latency exposure -> publish p50/p99 and window
 # time p50/p99) and the last RECONSTRUCT_STATUS counters.
-# usage: [NO_REFPLANE=1] [CLOCK_ESTIMATE=1] [SOLVER_THREADS=N] [RIG=table [OFFSETS_US=N]] bench/reconstruct/live_latency_bench.sh BUILD_DIR [DURATION_S]
+# usage: [NO_REFPLANE=1] [CLOCK_ESTIMATE=1] [SOLVER_THREADS=N] [BACKGROUND_NICE=N] [RIG=table [OFFSETS_US=N]] bench/reconstruct/live_latency_bench.sh BUILD_DIR [DURATION_S]
 # RIG=table: the realistic rig instead (rigrecon-synth --preset table, observations with 0.2 px noise, no images:
 # 4 calibrated perspective cameras, the service in the perspective model, live clock estimation on as configured);
 # OFFSETS_US=N renders clock offsets uniform in +-N us that the service is not told.
@@ -29,6 +29,8 @@ fi
 sed -i 's/keyframe_history: .*/keyframe_history: 600/' "$dir/rig.yaml"
 # SOLVER_THREADS=N: reconstruct.live_solver_threads (threads of a perspective window's bundle adjustment).
 [[ -n "${SOLVER_THREADS:-}" ]] && sed -i "s/^reconstruct:\$/reconstruct:\n  live_solver_threads: $SOLVER_THREADS/" "$dir/rig.yaml"
+# BACKGROUND_NICE=N: reconstruct.live_background_nice (priority of the reference-plane and clock threads).
+[[ -n "${BACKGROUND_NICE:-}" ]] && sed -i "s/^reconstruct:\$/reconstruct:\n  live_background_nice: $BACKGROUND_NICE/" "$dir/rig.yaml"
 # NO_REFPLANE=1: without the reference tag (planar solver only).
 [[ "${NO_REFPLANE:-0}" == 1 ]] && sed -i '/reference_id:/d' "$dir/rig.yaml"
 # CLOCK_ESTIMATE=1: with the live clock-offset estimation (reconstruct.clock.estimate; the scene's rig is told

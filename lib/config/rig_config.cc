@@ -99,7 +99,7 @@ void CheckKnownKeys(const YAML::Node& node, const std::set<std::string>& known, 
   X(merge_max_camera_rel) X(merge_min_windows_for_gate) X(reanchor_rms_ratio) X(reanchor_min_rig_rms_px)       \
   X(merge_camera_jump_factor) X(merge_camera_jump_floor_px)                                                   \
   X(refplane_period_us) X(refplane_max_object_frames) X(status_period_us) X(max_trajectory_frames) X(warm_start) \
-  X(live_async_solve) X(live_refine_budget_ms) X(live_solver_threads)
+  X(live_async_solve) X(live_refine_budget_ms) X(live_solver_threads) X(live_background_nice)
 #define RIGRECON_REALTIME_SOLVER_FIELDS(X)                                                                     \
   X(planar_max_iterations) X(planar_function_tolerance) X(planar_parameter_tolerance)                         \
   X(refplane_check_visibility) X(refplane_near_plane) X(refplane_near_plane_threshold)                        \
@@ -299,6 +299,7 @@ void ReconstructConfig::CheckService() const {
   CheckRange("reconstruct.max_trajectory_frames", max_trajectory_frames, int64_t{0}, int64_t{1'000'000'000});
   CheckRange("reconstruct.live_refine_budget_ms", live_refine_budget_ms, 0.0, 10'000.0);
   CheckRange("reconstruct.live_solver_threads", live_solver_threads, 1, 16);
+  CheckRange("reconstruct.live_background_nice", live_background_nice, 0, 19);
   solver.Check();
   clock.Check();
 }

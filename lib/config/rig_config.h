@@ -111,6 +111,7 @@ struct ReconstructConfig {
   bool live_async_solve = true;             // live: solve on worker threads (ingest never waits)
   double live_refine_budget_ms = 25.0;      // live: wall-clock budget of a window's refinement (0 = none)
   int live_solver_threads = 2;              // live: threads of a perspective window's bundle adjustment, 1..16
+  int live_background_nice = 10;            // live: nice increment of the reference-plane and clock threads, 0..19
   RealtimeSolverConfig solver;
   ClockEstimationConfig clock;
 

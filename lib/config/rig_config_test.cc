@@ -104,6 +104,7 @@ reconstruct:
   live_async_solve: false
   live_refine_budget_ms: 40
   live_solver_threads: 1
+  live_background_nice: 4
   solver:
     planar_max_iterations: 7
     planar_function_tolerance: 1.0e-5
@@ -138,6 +139,7 @@ void ExpectEveryReconstructKey(const ReconstructConfig& r) {
   EXPECT_FALSE(r.live_async_solve);
   EXPECT_EQ(r.live_refine_budget_ms, 40);
   EXPECT_EQ(r.live_solver_threads, 1);
+  EXPECT_EQ(r.live_background_nice, 4);
   EXPECT_EQ(r.solver.planar_max_iterations, 7);
   EXPECT_EQ(r.solver.planar_function_tolerance, 1e-5);
   EXPECT_EQ(r.solver.planar_parameter_tolerance, 1e-7);
@@ -159,6 +161,7 @@ TEST(RigConfig, ReconstructDefaultsArePrinted) {
   EXPECT_EQ(c.reconstruct.merge_max_rms_px, d.merge_max_rms_px);
   const std::string yaml = RigConfigToYaml(c);
   for (const char* key : {"merge_max_camera_rel: 0.3", "live_refine_budget_ms: 25", "live_solver_threads: 2",
+                          "live_background_nice: 10",
                           "refplane_near_plane: threshold",
                           "planar_max_iterations: 10", "sync_max_delay_us: -1", "family: tag36h11"}) {
     EXPECT_NE(yaml.find(key), std::string::npos) << key << " not in\n" << yaml;
@@ -176,6 +179,8 @@ TEST(RigConfig, ReconstructValuesAreBounded) {
   ExpectError("reconstruct: {status_period_us: 0}", "status_period_us");
   ExpectError("reconstruct: {live_refine_budget_ms: -1}", "live_refine_budget_ms");
   ExpectError("reconstruct: {live_solver_threads: 0}", "live_solver_threads");
+  ExpectError("reconstruct: {live_background_nice: 20}", "live_background_nice");
+  ExpectError("reconstruct: {live_background_nice: -1}", "live_background_nice");
   ExpectError("reconstruct: {window: 6000, keyframe_history: 6000}", "window must be <= 5000");
   ExpectError("reconstruct: {solver: {refplane_near_plane: sometimes}}", "refplane_near_plane must be");
   ExpectError("reconstruct: {solver: {planar_max_iterations: 0}}", "planar_max_iterations");

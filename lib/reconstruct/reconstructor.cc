@@ -100,7 +100,7 @@ Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions 
       trajectory_(rig.reconstruct.max_trajectory_frames),
       clocks_(rig.reconstruct.clock, ConfiguredIds(rig),
              ConfiguredOffsets(rig), {rig.tags.object_ids.begin(), rig.tags.object_ids.end()}),
-      queue_(options.async_solve) {
+      queue_(options.async_solve, rig.reconstruct.live_background_nice) {
   RIGRECON_CHECK(planar_ != nullptr);
   RIGRECON_CHECK(sink_ != nullptr);
   for (const auto& c : rig.cameras) context_.camera_ids.push_back(c.id);

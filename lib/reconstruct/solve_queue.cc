@@ -12,13 +12,13 @@
 
 namespace rigrecon::reconstruct {
 
-SolveQueue::SolveQueue(bool async) : async_(async) {
+SolveQueue::SolveQueue(bool async, int background_nice) : async_(async) {
   if (!async_) return;
   fd_ = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
   if (fd_ < 0) throw InputError(std::string("reconstruct: eventfd: ") + std::strerror(errno));
-  workers_[static_cast<int>(Lane::kRefplane)] = std::make_unique<SolveWorker>("rr-refplane");
+  workers_[static_cast<int>(Lane::kRefplane)] = std::make_unique<SolveWorker>("rr-refplane", background_nice);
   workers_[static_cast<int>(Lane::kPlanar)] = std::make_unique<SolveWorker>("rr-planar");
-  workers_[static_cast<int>(Lane::kClock)] = std::make_unique<SolveWorker>("rr-clock");
+  workers_[static_cast<int>(Lane::kClock)] = std::make_unique<SolveWorker>("rr-clock", background_nice);
 }
 
 SolveQueue::~SolveQueue() {

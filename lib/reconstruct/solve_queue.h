@@ -25,7 +25,9 @@ class SolveQueue {
   static constexpr std::size_t kNumLanes = 3;
 
   // async: starts the workers (one per lane) and the eventfd (throws InputError if the eventfd cannot be made).
-  explicit SolveQueue(bool async);
+  // background_nice: nice increment of the reference-plane and clock lanes (solve_worker.h); the planar lane, whose
+  // windows are the real-time result, keeps the process's priority.
+  explicit SolveQueue(bool async, int background_nice = 0);
   ~SolveQueue();  // stops the workers; completions not yet polled are dropped
   SolveQueue(const SolveQueue&) = delete;
   SolveQueue& operator=(const SolveQueue&) = delete;

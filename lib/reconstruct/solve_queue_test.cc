@@ -1,11 +1,17 @@
 // SolveQueue: inline runs work and completion at once; async runs work on the lane's worker and the
 // completion only in Poll() on the caller's thread, announces it on the eventfd, lets a newer job supersede a
-// waiting one, completes the reference-plane lane first, and goes inline after StopAsync.
+// waiting one, completes the reference-plane lane first, goes inline after StopAsync, and runs the background
+// lanes (reference plane, clock) at a lower priority than the planar one.
 #include "reconstruct/solve_queue.h"
 
 #include <poll.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <condition_variable>
 #include <mutex>
 #include <string>
@@ -112,6 +118,29 @@ TEST(SolveQueue, StopAsyncGoesInline) {
   EXPECT_FALSE(q.async());
   q.Submit(Lane::kRefplane, [&] { log += "b"; }, [&] { log += "B"; });
   EXPECT_EQ(log, "aAbB");
+}
+
+// reconstruct.live_background_nice: the reference-plane and clock lanes' threads are that much nicer than the
+// process, the planar lane's (the windows, the real-time result) is not.
+TEST(SolveQueue, BackgroundLanesRunNicer) {
+  errno = 0;
+  const int process_nice = getpriority(PRIO_PROCESS, 0);
+  ASSERT_EQ(errno, 0);
+  SolveQueue q(true, 7);
+  std::atomic<int> nice[3] = {-100, -100, -100};
+  auto own_nice = [] { return getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid))); };
+  q.Submit(Lane::kRefplane, [&] { nice[0] = own_nice(); }, [] {});
+  q.Submit(Lane::kPlanar, [&] { nice[1] = own_nice(); }, [] {});
+  q.Submit(Lane::kClock, [&] { nice[2] = own_nice(); }, [] {});
+  q.WaitIdle();
+  EXPECT_EQ(nice[0], std::min(19, process_nice + 7));
+  EXPECT_EQ(nice[1], process_nice);
+  EXPECT_EQ(nice[2], std::min(19, process_nice + 7));
+  SolveQueue same(true, 0);
+  std::atomic<int> clock_nice = -100;
+  same.Submit(Lane::kClock, [&] { clock_nice = own_nice(); }, [] {});
+  same.WaitIdle();
+  EXPECT_EQ(clock_nice, process_nice);
 }
 
 }  // namespace

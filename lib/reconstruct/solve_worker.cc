@@ -1,6 +1,13 @@
 #include "reconstruct/solve_worker.h"
 
 #include <pthread.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
 
 #include <exception>
 
@@ -8,7 +15,8 @@
 
 namespace rigrecon::reconstruct {
 
-SolveWorker::SolveWorker(std::string name) : name_(std::move(name)), thread_([this] { Run(); }) {
+SolveWorker::SolveWorker(std::string name, int nice_increment)
+    : name_(std::move(name)), nice_increment_(nice_increment), thread_([this] { Run(); }) {
   pthread_setname_np(thread_.native_handle(), name_.substr(0, 15).c_str());
 }
 
@@ -44,6 +52,14 @@ void SolveWorker::Stop() {
 }
 
 void SolveWorker::Run() {
+  if (nice_increment_ > 0) {  // PRIO_PROCESS with a thread id sets that thread's nice alone (Linux, setpriority(2))
+    const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+    errno = 0;
+    const int now = getpriority(PRIO_PROCESS, tid);
+    if ((now == -1 && errno != 0) || setpriority(PRIO_PROCESS, tid, std::min(19, now + nice_increment_)) != 0) {
+      GetLogger("reconstruct")->warn("{}: cannot lower the thread's priority: {}", name_, std::strerror(errno));
+    }
+  }
   std::unique_lock<std::mutex> lock(mu_);
   while (true) {
     cv_.wait(lock, [this] { return stop_ || static_cast<bool>(pending_); });

@@ -17,7 +17,10 @@ namespace rigrecon::reconstruct {
 
 class SolveWorker {
  public:
-  explicit SolveWorker(std::string name);
+  // `nice_increment` > 0: the thread lowers its own scheduling priority by that much (Linux per-thread nice,
+  // capped at 19) before its first task, so that a background lane yields the CPU to the latency-critical one; the
+  // threads a task's solver starts inherit it.
+  explicit SolveWorker(std::string name, int nice_increment = 0);
   ~SolveWorker();  // Stop()
   SolveWorker(const SolveWorker&) = delete;
   SolveWorker& operator=(const SolveWorker&) = delete;
@@ -35,6 +38,7 @@ class SolveWorker {
  private:
   void Run();
   std::string name_;
+  int nice_increment_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::function<void()> pending_;

@@ -329,7 +329,14 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
     if (decision.action == MergeAction::kRejectCameraJump) ++stats_.windows_gated;
     ApplyMerge(decision, &rig_);
     if (decision.merges()) ++stats_.windows_merged;
-    if (decision.action == MergeAction::kReanchor) ++stats_.reanchored;
+    if (decision.action == MergeAction::kReanchor) {
+      ++stats_.reanchored;
+      // The poses so far came from the replaced estimate, in its rig frame and with its errors (a table run's
+      // first window posed its 60 frames at ~100 px through the accumulated cameras, and the final estimate was
+      // NUMERICAL_FAILURE at 30 px with every window OK at 0.2 px): the trajectory starts again from the
+      // frames still in the history, posed with the new estimate. Poses older than the history are dropped.
+      trajectory_ = Trajectory(rig_cfg_.reconstruct.max_trajectory_frames);
+    }
     if (decision.action == MergeAction::kNotAligned) ++stats_.windows_not_aligned;
     published = std::move(decision.published);
     note = std::move(decision.note);

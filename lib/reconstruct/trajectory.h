@@ -1,6 +1,8 @@
 // The published trajectory (docs/architecture.md §1, stage 6): one pose per synchronised frame, computed from
 // the accumulated rig estimate's cameras (PoseFromCameras, continuity.h), so it is continuous in one fixed rig
-// frame and needs no solver per frame. Frames get their pose once, with the estimate of their time.
+// frame and needs no solver per frame. Frames get their pose once, with the estimate of their time; when a window
+// replaces the estimate (re-anchor) the Reconstructor starts a new Trajectory from the history (poses of the old
+// estimate are in another frame, and may be far off).
 #pragma once
 
 #include <cstdint>

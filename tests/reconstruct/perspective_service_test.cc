@@ -151,6 +151,25 @@ TableRun ReplayTableRig(const synth::SynthOptions& so, const std::string& name, 
   return run;
 }
 
+// A first window whose estimate is later replaced (re-anchored: seed 2 of the table rig, its first window at 3.8 px):
+// the frames posed through the replaced estimate are posed again with the new one. Before, they kept ~100 px poses
+// and the final estimate was NUMERICAL_FAILURE (trajectory RMS 30 px) although every window was OK at 0.2 px.
+TEST(PerspectiveService, ReanchoredEstimatePosesTheTrajectoryAgain) {
+  synth::SynthOptions so = synth::PresetOptions("table");
+  so.duration_s = 8;
+  so.observation_noise_px = 0.2;
+  so.seed = 2;
+  MemorySink sink;
+  const TableRun run = ReplayTableRig(so, "perspective_service_reanchor_test", &sink);
+  int reanchored = 0;
+  for (const planar_motion_t& m : sink.planar) reanchored += m.message.find("replaced the rig estimate") != std::string::npos;
+  std::printf("%d re-anchored windows of %zu; %s\n", reanchored, sink.planar.size(), run.estimate.BriefReport().c_str());
+  ASSERT_GE(reanchored, 1) << "the scene no longer re-anchors: the test needs another seed";
+  ASSERT_TRUE(run.estimate.ok()) << run.estimate.message;
+  EXPECT_LT(run.estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
+  EXPECT_GE(run.estimate.solution.utimes.size(), static_cast<std::size_t>(0.9 * so.duration_s * 30));
+}
+
 // The same rig rendered with camera clock offsets of tens of ms that the service is not told: the live estimate is
 // refined in the perspective model (clock_perspective.h, docs/math.md §D.5) and applied; the offsets end within
 // 1 ms of the truth and the estimate meets the table-rig bounds.

@@ -16,6 +16,14 @@
 namespace rigrecon::timesync {
 namespace {
 
+// A noise-free scene of the table-like rig (perspective_offsets_testing.h) lasting `duration_s`.
+PerspectiveSyncScene TableScene(const std::vector<int64_t>& offsets_us, const std::vector<double>& phases,
+                                uint32_t seed, double duration_s) {
+  PerspectiveSyncSceneOptions o = TableRig(offsets_us, phases, seed);
+  o.duration_s = duration_s;
+  return MakePerspectiveSyncScene(o);
+}
+
 // Against the true motion (only the interpolation between camera 0's frames is approximate), started 2 ms off.
 double InterpolationError(double fps, int tangent_points) {
   PerspectiveSyncSceneOptions o = TableRig({0, 23'456, -31'234, 41'111}, {0.0, 0.37, 0.81, 0.5}, 3);
@@ -49,9 +57,7 @@ TEST(PerspectiveOffsets, InterpolationErrorAgainstFrameRate) {
 }
 
 TEST(PerspectiveOffsets, NoiseFreeExactAfterAlternation) {
-  PerspectiveSyncSceneOptions o = TableRig({5000, 28'400, -36'700, 17'900}, {0, 0.31, 0.77, 0.5}, 4);
-  o.duration_s = 5.0;
-  const PerspectiveSyncScene scene = MakePerspectiveSyncScene(o);
+  const PerspectiveSyncScene scene = TableScene({5000, 28'400, -36'700, 17'900}, {0, 0.31, 0.77, 0.5}, 4, 5.0);
   PerspectiveOffsetOptions po;
   po.Check();
   PerspectiveOffsetSummary s;
@@ -97,9 +103,7 @@ TEST(PerspectiveOffsets, DegenerateMotionsReported) {
 // adjustment recovers the offsets as exactly as without it. It failed "Residual and Jacobian evaluation failed"
 // (NUMERICAL_FAILURE) before, since Ceres cannot start from an infeasible point.
 TEST(PerspectiveOffsets, PointBehindItsCameraAtTheStartIsLeftOut) {
-  PerspectiveSyncSceneOptions o = TableRig({0, 23'456, -31'234, 41'111}, {0.0, 0.37, 0.81, 0.5}, 3);
-  o.duration_s = 4.0;
-  const PerspectiveSyncScene scene = MakePerspectiveSyncScene(o);
+  const PerspectiveSyncScene scene = TableScene({0, 23'456, -31'234, 41'111}, {0.0, 0.37, 0.81, 0.5}, 3, 4.0);
   PerspectiveOffsetOptions po;
   po.Check();
   planar::PerspectivePlanarSolution start = scene.truth;

@@ -16,3 +16,7 @@ if(RIGRECON_BUILD_BENCHMARKS AND RIGRECON_BUILD_TESTS)
                         rigrecon::reconstruct_solvers rigrecon::synth CLI11::CLI11)
   set_target_properties(reconstruct_clock_cost_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bench")
 endif()
+if(RIGRECON_BUILD_TESTS)
+  rigrecon_add_benchmark(reconstruct_window_prep_bench SOURCES window_prep_bench.cc
+                         DEPS rigrecon::reconstruct_testing rigrecon::synth)
+endif()

@@ -4,58 +4,97 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Core>
+
 namespace rigrecon::reconstruct {
 
+namespace {
+
+uint64_t Fnv1a(const std::string& s) {
+  uint64_t h = 14695981039346656037ull;
+  for (const char c : s) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+}  // namespace
+
+KeyframePoints FlatPoints(const sync::SyncedFrame& frame) {
+  KeyframePoints out;
+  out.cameras.resize(frame.points.size());
+  for (std::size_t k = 0; k < frame.points.size(); ++k) {
+    auto& cam = out.cameras[k];
+    cam.reserve(frame.points[k].size());
+    for (const auto& [id, x] : frame.points[k])
+      cam.push_back({Fnv1a(id), static_cast<float>(x.x()), static_cast<float>(x.y())});
+    std::sort(cam.begin(), cam.end(), [](const auto& a, const auto& b) { return a.key < b.key; });
+  }
+  return out;
+}
+
 KeyframeSelection SelectKeyframes(const std::deque<sync::SyncedFrame>& history, int count, double min_coverage) {
+  std::deque<KeyframePoints> flat;
+  for (const sync::SyncedFrame& f : history) flat.push_back(FlatPoints(f));
+  return SelectKeyframes(flat, count, min_coverage);
+}
+
+KeyframeSelection SelectKeyframes(const std::deque<KeyframePoints>& history, int count, double min_coverage) {
   KeyframeSelection sel;
   const int n = static_cast<int>(history.size());
   if (n == 0 || count <= 0) return sel;
   // Dense layout over the newest frame's observations: slot j = (camera, point) of the newest frame.
-  const sync::SyncedFrame& newest = history.back();
-  std::vector<std::pair<std::size_t, const std::string*>> slots;
-  for (std::size_t k = 0; k < newest.points.size(); ++k) {
-    for (const auto& [id, x] : newest.points[k]) slots.push_back({k, &id});
+  const KeyframePoints& newest = history.back();
+  struct Slot {
+    std::size_t camera;  // index into KeyframePoints::cameras
+    uint64_t key;        // point id hash
+    float u, v;          // the newest frame's pixel: values are stored relative to it
+  };
+  std::vector<Slot> slots;
+  for (std::size_t k = 0; k < newest.cameras.size(); ++k) {
+    for (const KeyframePoints::Point& p : newest.cameras[k]) slots.push_back({k, p.key, p.u, p.v});
   }
   const int m = static_cast<int>(slots.size());
   // Cameras the candidates must see: those of the newest frame that are present in at least `count` history
   // frames (a camera that just came back is not required until it has enough frames to fill a window; the
   // window then simply drops it).
   std::vector<std::size_t> required;
-  for (std::size_t k = 0; k < newest.points.size(); ++k) {
-    if (newest.points[k].empty()) continue;
+  for (std::size_t k = 0; k < newest.cameras.size(); ++k) {
+    if (newest.cameras[k].empty()) continue;
     int present = 0;
-    for (const auto& f : history) present += f.points.size() > k && !f.points[k].empty() ? 1 : 0;
+    for (const auto& f : history) present += f.cameras.size() > k && !f.cameras[k].empty() ? 1 : 0;
     if (present >= count) required.push_back(k);
   }
   std::vector<int> cand;      // history indices
-  std::vector<double> value;  // cand.size() x 2m: (u, v) per slot, 0 where unseen
-  std::vector<double> seen;   // cand.size() x 2m: 1 where seen
+  std::vector<float> value;  // cand.size() x 2m: (u, v) per slot minus the newest frame's, 0 where unseen
+  std::vector<float> seen;   // cand.size() x 2m: 1 where seen
   // At most 3 * count candidates, evenly spaced in the history (the newest always included): the spread of a
   // farthest-point sample barely changes, the cost drops with the history length.
   const int stride = std::max(1, n / std::max(1, 3 * count));
-  std::vector<double> v(2 * static_cast<std::size_t>(m)), w(2 * static_cast<std::size_t>(m));
+  std::vector<float> v(2 * static_cast<std::size_t>(m)), w(2 * static_cast<std::size_t>(m));
   for (int i = (n - 1) % stride; i < n; i += stride) {
-    const sync::SyncedFrame& f = history[static_cast<std::size_t>(i)];
+    const KeyframePoints& f = history[static_cast<std::size_t>(i)];
     bool all_required = true;
-    for (std::size_t k : required) all_required = all_required && f.points.size() > k && !f.points[k].empty();
+    for (std::size_t k : required) all_required = all_required && f.cameras.size() > k && !f.cameras[k].empty();
     if (i != n - 1 && !all_required) continue;
-    std::fill(v.begin(), v.end(), 0.0);
-    std::fill(w.begin(), w.end(), 0.0);
+    std::fill(v.begin(), v.end(), 0.0f);
+    std::fill(w.begin(), w.end(), 0.0f);
     int hits = 0;
-    // Slots are grouped by camera and sorted by id within a camera (map order): merge with the frame's map.
+    // Slots are grouped by camera and sorted by key within a camera, as the frame's points: merge.
     std::size_t j = 0;
     while (j < slots.size()) {
-      const std::size_t k = slots[j].first;
-      if (k >= f.points.size()) break;
-      auto it = f.points[k].begin();
-      const auto end = f.points[k].end();
-      for (; j < slots.size() && slots[j].first == k; ++j) {
-        while (it != end && it->first < *slots[j].second) ++it;
-        if (it == end || it->first != *slots[j].second) continue;
+      const std::size_t k = slots[j].camera;
+      if (k >= f.cameras.size()) break;
+      auto it = f.cameras[k].begin();
+      const auto end = f.cameras[k].end();
+      for (; j < slots.size() && slots[j].camera == k; ++j) {
+        while (it != end && it->key < slots[j].key) ++it;
+        if (it == end || it->key != slots[j].key) continue;
         ++hits;
-        v[2 * j] = it->second.x();
-        v[2 * j + 1] = it->second.y();
-        w[2 * j] = w[2 * j + 1] = 1.0;
+        v[2 * j] = it->u - slots[j].u;
+        v[2 * j + 1] = it->v - slots[j].v;
+        w[2 * j] = w[2 * j + 1] = 1.0f;
       }
     }
     if (i != n - 1 && (m == 0 || hits < min_coverage * m)) continue;
@@ -65,19 +104,18 @@ KeyframeSelection SelectKeyframes(const std::deque<sync::SyncedFrame>& history, 
   }
   sel.candidates = static_cast<int>(cand.size());
   const int c = static_cast<int>(cand.size());
-  const std::size_t width = 2 * static_cast<std::size_t>(m);
+  const auto width = static_cast<Eigen::Index>(2 * static_cast<std::size_t>(m));
+  // One column per candidate (2m x c, column-major), reduced with Eigen's packet sums instead of a scalar loop
+  // whose sum the compiler may not reorder, in single precision (pixels relative to the newest frame's: ~1e-4 px
+  // resolution at worst; the sampling only compares distances). Farthest-point sampling evaluates c distances
+  // per round, F rounds: this loop was most of the window's keyframe selection on the service's main thread
+  // (bench/reconstruct/window_prep_bench.cc, bench/RESULTS.md session 20).
+  const Eigen::Map<const Eigen::ArrayXXf> V(value.data(), width, c);
+  const Eigen::Map<const Eigen::ArrayXXf> S(seen.data(), width, c);
   auto dist = [&](int a, int b) {
-    const double* va = &value[static_cast<std::size_t>(a) * width];
-    const double* vb = &value[static_cast<std::size_t>(b) * width];
-    const double* wa = &seen[static_cast<std::size_t>(a) * width];
-    const double* wb = &seen[static_cast<std::size_t>(b) * width];
-    double s = 0, used = 0;
-    for (std::size_t j = 0; j < width; ++j) {
-      const double both = wa[j] * wb[j];
-      const double d = va[j] - vb[j];
-      s += both * d * d;
-      used += both;
-    }
+    const auto both = S.col(a) * S.col(b);
+    const double used = both.sum();
+    const double s = (both * (V.col(a) - V.col(b)).square()).sum();
     return used > 0 ? std::sqrt(2.0 * s / used) : 0.0;  // RMS over points (2 coordinates each)
   };
   std::vector<bool> chosen(static_cast<std::size_t>(c), false);

@@ -12,6 +12,7 @@
 // newer frame). At most 3 F candidates, evenly spaced in the history. O(F^2 x points). Returns indices into `history`, ascending (= ascending time).
 #pragma once
 
+#include <cstdint>
 #include <deque>
 #include <vector>
 
@@ -25,6 +26,22 @@ struct KeyframeSelection {
   int candidates = 0;
 };
 
+// A synchronised frame's observations in the layout the selection reads: per camera, the points sorted by a
+// 64-bit hash of their id (FNV-1a; two ids of one camera colliding would only count as one point here), pixels in
+// single precision. SlidingWindow builds it once per frame, so a window's candidate scan reads contiguous memory:
+// walking the std::map nodes of ~200 candidate frames, cache-cold in the service, was most of the selection's
+// time there (bench/RESULTS.md session 20).
+struct KeyframePoints {
+  struct Point {
+    uint64_t key;  // hash of the point id
+    float u, v;    // px
+  };
+  std::vector<std::vector<Point>> cameras;  // SyncedFrame::points order
+};
+KeyframePoints FlatPoints(const sync::SyncedFrame& frame);
+
+KeyframeSelection SelectKeyframes(const std::deque<KeyframePoints>& history, int count, double min_coverage);
+// The same on the frames themselves (flattens each first; tests and tools).
 KeyframeSelection SelectKeyframes(const std::deque<sync::SyncedFrame>& history, int count, double min_coverage);
 
 }  // namespace rigrecon::reconstruct

@@ -11,8 +11,12 @@ SlidingWindow::SlidingWindow(SlidingWindowOptions options) : options_(options) {
 }
 
 bool SlidingWindow::Add(sync::SyncedFrame frame) {
+  flat_.push_back(FlatPoints(frame));
   history_.push_back(std::move(frame));
-  while (static_cast<int>(history_.size()) > options_.history) history_.pop_front();
+  while (static_cast<int>(history_.size()) > options_.history) {
+    history_.pop_front();
+    flat_.pop_front();
+  }
   ++since_window_;
   return static_cast<int>(history_.size()) >= options_.window && since_window_ >= options_.step;
 }
@@ -23,7 +27,7 @@ bool SlidingWindow::Pending() const {
 
 KeyframeSelection SlidingWindow::Take() {
   since_window_ = 0;
-  return SelectKeyframes(history_, options_.window, options_.keyframe_min_coverage);
+  return SelectKeyframes(flat_, options_.window, options_.keyframe_min_coverage);
 }
 
 int SlidingWindow::fill() const { return std::min(static_cast<int>(history_.size()), options_.window); }

@@ -41,6 +41,7 @@ class SlidingWindow {
  private:
   SlidingWindowOptions options_;
   std::deque<sync::SyncedFrame> history_;
+  std::deque<KeyframePoints> flat_;  // history_'s frames in the keyframe selection's layout (keyframes.h), in step
   int since_window_ = 0;
 };
 

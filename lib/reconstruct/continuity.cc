@@ -31,14 +31,27 @@ void MergePerspective(const planar::PlanarPerspectiveCamera& c, double a, planar
   acc->perspective->intrinsics = c.intrinsics;
 }
 
+// The Gauss-Newton step -JtJ^-1 Jtr of 3 unknowns (angle, t1, t2) from its normal equations, accumulated per
+// observation in fixed size: no per-frame allocation or QR of a 2n x 3 matrix (PoseFromCameras runs for every
+// keyframe of every window and every new frame; the QR was a third of the window's warm start, bench/RESULTS.md
+// session 20). nullopt when the system is singular or too ill-conditioned to trust (cond(J) beyond ~1e7).
+std::optional<Eigen::Vector3d> NormalStep(const Eigen::Matrix3d& JtJ, const Eigen::Vector3d& Jtr) {
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(JtJ);
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-14)) return std::nullopt;
+  const Eigen::Vector3d step = -ldlt.solve(Jtr);
+  if (!step.allFinite()) return std::nullopt;
+  return step;
+}
+
 // Gauss-Newton on (angle, t) with the perspective cameras (docs/math.md §D.3): r = u(T_camera_rig (R(angle) s +
 // (t, 0))) - x. False when a point leaves the front of its camera or the step fails (the caller keeps the
 // affine pose).
 template <typename Obs>
 bool RefinePosePerspective(const std::vector<Obs>& obs, double* angle, Eigen::Vector2d* t, Eigen::VectorXd* r) {
-  Eigen::MatrixXd Jm(2 * obs.size(), 3);
   for (int iter = 0; iter < 10; ++iter) {
     const double c = std::cos(*angle), sn = std::sin(*angle);
+    Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d Jtr = Eigen::Vector3d::Zero();
     for (std::size_t i = 0; i < obs.size(); ++i) {
       const planar::PlanarPerspectiveCamera& pc = *obs[i].cam->perspective;
       const Eigen::Matrix3d R = pc.T_camera_rig.topLeftCorner<3, 3>();
@@ -47,17 +60,21 @@ bool RefinePosePerspective(const std::vector<Obs>& obs, double* angle, Eigen::Ve
       const Eigen::Vector3d Xc = R * X + pc.T_camera_rig.topRightCorner<3, 1>();
       if (!(Xc.z() > 1e-9)) return false;
       Eigen::Matrix<double, 2, 3> J;
-      r->segment<2>(2 * static_cast<Eigen::Index>(i)) = pc.intrinsics.Project(Xc, &J) - obs[i].x;
+      const Eigen::Vector2d ri = pc.intrinsics.Project(Xc, &J) - obs[i].x;
+      r->segment<2>(2 * static_cast<Eigen::Index>(i)) = ri;
       const Eigen::Matrix<double, 2, 3> JR = J * R;
-      Jm.block<2, 1>(2 * i, 0) = JR * Eigen::Vector3d(-sn * s.x() - c * s.y(), c * s.x() - sn * s.y(), 0);
-      Jm.block<2, 2>(2 * i, 1) = JR.leftCols<2>();
+      Eigen::Matrix<double, 2, 3> Ji;
+      Ji.col(0) = JR * Eigen::Vector3d(-sn * s.x() - c * s.y(), c * s.x() - sn * s.y(), 0);
+      Ji.rightCols<2>() = JR.leftCols<2>();
+      JtJ.noalias() += Ji.transpose() * Ji;
+      Jtr.noalias() += Ji.transpose() * ri;
     }
     if (iter == 9) break;
-    const Eigen::Vector3d step = linalg::SolveLeastSquares(Jm, -*r);
-    if (!step.allFinite()) return false;
-    *angle += step(0);
-    *t += step.tail<2>();
-    if (step.norm() < 1e-13) iter = 8;  // one more evaluation at the final point
+    const std::optional<Eigen::Vector3d> step = NormalStep(JtJ, Jtr);
+    if (!step) return false;
+    *angle += (*step)(0);
+    *t += step->tail<2>();
+    if (step->norm() < 1e-13) iter = 8;  // one more evaluation at the final point
   }
   return r->allFinite();
 }
@@ -115,50 +132,77 @@ std::optional<FramePose> PoseFromCameras(const RigModel& rig, const std::vector<
     }
   }
   if (obs.size() < 3) return std::nullopt;
-  // Linear: x - b - C e3 s3 = cos * C[:, 0:2] s_xy + sin * C[:, 0:2] J s_xy + C[:, 0:2] t.
-  Eigen::MatrixXd A(2 * obs.size(), 4);
-  Eigen::VectorXd y(2 * obs.size());
-  for (std::size_t i = 0; i < obs.size(); ++i) {
+  // Linear: x - b - C e3 s3 = cos * C[:, 0:2] s_xy + sin * C[:, 0:2] J s_xy + C[:, 0:2] t, 2 rows per point
+  // (A z = y, z = (cos, sin, t1, t2)), by its normal equations (4 x 4, accumulated per point); by QR of A when
+  // those are too ill-conditioned to trust.
+  auto linear_row = [&](std::size_t i, Eigen::Matrix<double, 2, 4>* a, Eigen::Vector2d* yi) {
     const auto& C = obs[i].cam->P;
     const Eigen::Vector3d& s = obs[i].s;
-    const Eigen::Vector2d u = C.leftCols<2>() * s.head<2>();
-    const Eigen::Vector2d v = C.leftCols<2>() * Eigen::Vector2d(-s.y(), s.x());
-    A.block<2, 1>(2 * i, 0) = u;
-    A.block<2, 1>(2 * i, 1) = v;
-    A.block<2, 2>(2 * i, 2) = C.leftCols<2>();
-    y.segment<2>(2 * i) = obs[i].x - C.col(3) - C.col(2) * s.z();
+    a->col(0) = C.leftCols<2>() * s.head<2>();
+    a->col(1) = C.leftCols<2>() * Eigen::Vector2d(-s.y(), s.x());
+    a->rightCols<2>() = C.leftCols<2>();
+    *yi = obs[i].x - C.col(3) - C.col(2) * s.z();
+  };
+  Eigen::Matrix4d AtA = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d Aty = Eigen::Vector4d::Zero();
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    Eigen::Matrix<double, 2, 4> a;
+    Eigen::Vector2d yi;
+    linear_row(i, &a, &yi);
+    AtA.noalias() += a.transpose() * a;
+    Aty.noalias() += a.transpose() * yi;
   }
-  const Eigen::Vector4d z = linalg::SolveLeastSquares(A, y);
+  Eigen::Vector4d z;
+  const Eigen::LDLT<Eigen::Matrix4d> ldlt(AtA);
+  if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-14) {
+    z = ldlt.solve(Aty);
+  } else {
+    Eigen::MatrixXd A(2 * obs.size(), 4);
+    Eigen::VectorXd y(2 * obs.size());
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      Eigen::Matrix<double, 2, 4> a;
+      Eigen::Vector2d yi;
+      linear_row(i, &a, &yi);
+      A.block<2, 4>(2 * static_cast<Eigen::Index>(i), 0) = a;
+      y.segment<2>(2 * static_cast<Eigen::Index>(i)) = yi;
+    }
+    z = linalg::SolveLeastSquares(A, y);
+  }
   if (!z.allFinite() || std::hypot(z(0), z(1)) < 1e-12) return std::nullopt;
   double angle = std::atan2(z(1), z(0));
   Eigen::Vector2d t = z.tail<2>();
   // Gauss-Newton on (angle, t): residual r = C (R(angle) s + (t, 0)) + b - x.
   Eigen::VectorXd r(2 * obs.size());
-  Eigen::MatrixXd Jm(2 * obs.size(), 3);
   for (int iter = 0; iter < 5; ++iter) {
     const double c = std::cos(angle), sn = std::sin(angle);
+    Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d Jtr = Eigen::Vector3d::Zero();
     for (std::size_t i = 0; i < obs.size(); ++i) {
       const auto& C = obs[i].cam->P;
       const Eigen::Vector3d& s = obs[i].s;
       const Eigen::Vector3d X(c * s.x() - sn * s.y() + t.x(), sn * s.x() + c * s.y() + t.y(), s.z());
       const Eigen::Vector3d dX(-sn * s.x() - c * s.y(), c * s.x() - sn * s.y(), 0);
-      r.segment<2>(2 * i) = C.leftCols<3>() * X + C.col(3) - obs[i].x;
-      Jm.block<2, 1>(2 * i, 0) = C.leftCols<3>() * dX;
-      Jm.block<2, 2>(2 * i, 1) = C.leftCols<2>();
+      const Eigen::Vector2d ri = C.leftCols<3>() * X + C.col(3) - obs[i].x;
+      r.segment<2>(2 * static_cast<Eigen::Index>(i)) = ri;
+      Eigen::Matrix<double, 2, 3> Ji;
+      Ji.col(0) = C.leftCols<3>() * dX;
+      Ji.rightCols<2>() = C.leftCols<2>();
+      JtJ.noalias() += Ji.transpose() * Ji;
+      Jtr.noalias() += Ji.transpose() * ri;
     }
     if (iter == 4) break;
-    const Eigen::Vector3d step = linalg::SolveLeastSquares(Jm, -r);
-    if (!step.allFinite()) return std::nullopt;
-    angle += step(0);
-    t += step.tail<2>();
-    if (step.norm() < 1e-12) {
+    const std::optional<Eigen::Vector3d> step = NormalStep(JtJ, Jtr);
+    if (!step) return std::nullopt;
+    angle += (*step)(0);
+    t += step->tail<2>();
+    if (step->norm() < 1e-12) {
       // Recompute the residual at the final point below.
       const double c2 = std::cos(angle), s2 = std::sin(angle);
       for (std::size_t i = 0; i < obs.size(); ++i) {
         const auto& C = obs[i].cam->P;
         const Eigen::Vector3d& s = obs[i].s;
         const Eigen::Vector3d X(c2 * s.x() - s2 * s.y() + t.x(), s2 * s.x() + c2 * s.y() + t.y(), s.z());
-        r.segment<2>(2 * i) = C.leftCols<3>() * X + C.col(3) - obs[i].x;
+        r.segment<2>(2 * static_cast<Eigen::Index>(i)) = C.leftCols<3>() * X + C.col(3) - obs[i].x;
       }
       break;
     }

@@ -9,7 +9,8 @@
 // Then every synchronised frame's pose is estimated from the accumulated cameras and points
 // (PoseFromCameras): with R(angle) s = cos(angle) (s1, s2, 0) + sin(angle) (-s2, s1, 0) + (0, 0, s3) the
 // projection x = C (R s + (t, 0)) + b is linear in (cos, sin, t1, t2) (2 equations per observed point), solved
-// by LS, then refined by Gauss-Newton on (angle, t1, t2). So the published trajectory is continuous in one
+// by LS (normal equations, docs/math.md §D.3 "Poses from the accumulated cameras"), then refined by Gauss-Newton
+// on (angle, t1, t2). So the published trajectory is continuous in one
 // fixed rig frame, covers every synchronised frame (not only the keyframes) and needs no solver per frame.
 //
 // Perspective cameras (planar::PlanarCameraSolution::perspective, docs/math.md §D.3): their P is the affine

@@ -33,19 +33,17 @@ PlanarInput PlanarObservations(const std::deque<sync::SyncedFrame>& history, con
                                const WindowContext& context) {
   PlanarInput in;
   for (std::size_t k = 0; k < context.camera_ids.size(); ++k) {
-    // The object points this camera sees in every keyframe.
-    std::optional<std::set<std::string>> common;
+    // The object points this camera sees in every keyframe: the first keyframe's object points, then those of
+    // them every later keyframe has (the maps are sorted by id, so `common` stays sorted).
+    std::optional<std::vector<std::string>> common;
     for (int i : keyframes) {
-      std::set<std::string> ids;
-      for (const auto& [id, x] : At(history, i).points[k]) {
-        if (context.object_tags.count(TagOf(id))) ids.insert(id);
-      }
+      const sync::PointMap& points = At(history, i).points[k];
       if (!common) {
-        common = std::move(ids);
+        common.emplace();
+        for (const auto& [id, x] : points)
+          if (context.object_tags.count(TagOf(id))) common->push_back(id);
       } else {
-        std::set<std::string> both;
-        std::set_intersection(common->begin(), common->end(), ids.begin(), ids.end(), std::inserter(both, both.end()));
-        common = std::move(both);
+        std::erase_if(*common, [&](const std::string& id) { return points.find(id) == points.end(); });
       }
       if (common->empty()) break;
     }
@@ -59,7 +57,7 @@ PlanarInput PlanarObservations(const std::deque<sync::SyncedFrame>& history, con
       io::ObservationFrame of;
       of.utime = f.utime;
       of.camera = context.camera_ids[k];
-      for (const std::string& id : *common) of.points[id] = f.points[k].at(id);
+      for (const std::string& id : *common) of.points.emplace_hint(of.points.end(), id, f.points[k].at(id));
       in.obs.frames.push_back(std::move(of));
     }
   }

@@ -157,6 +157,7 @@ void Reconstructor::StartOver() {
   rig_ = AccumulatedRig{};
   trajectory_ = Trajectory(rig_cfg_.reconstruct.max_trajectory_frames);
   last_refplane_utime_ = 0;
+  deferred_refplane_.reset();  // WaitForSolves above submitted and completed any that was waiting
   last_window_.reset();
   last_ok_window_.reset();
   std::fill(last_frame_utime_.begin(), last_frame_utime_.end(), 0);
@@ -253,6 +254,15 @@ struct Reconstructor::RefplaneJob {
 };
 
 void Reconstructor::SolveWindow() {
+  // Live, while the rig has no estimate, a due window is not queued behind the running solve: prepared now it
+  // would have no warm start and be solved cold as well. On the table rig the first (cold, multi-start) window
+  // took 0.15-0.45 s, longer than the 0.33 s to the next window in some runs; the second then also went cold
+  // (0.9 s) and the start-up windows stacked up. The window stays due (SlidingWindow::Add) and is taken at the
+  // first frame after that solve completed, warm.
+  if (rig_.model.empty() && queue_.Busy(SolveQueue::Lane::kPlanar)) {
+    ++stats_.windows_held;
+    return;
+  }
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuMs();
   const KeyframeSelection sel = window_.Take();
@@ -262,13 +272,14 @@ void Reconstructor::SolveWindow() {
   const config::ReconstructConfig& rc = rig_cfg_.reconstruct;
   if (refplane_ && rig_cfg_.tags.reference_id &&
       (last_refplane_utime_ == 0 || Now() - last_refplane_utime_ >= rc.refplane_period_us)) {
-    if (queue_.Busy(SolveQueue::Lane::kRefplane)) {
-      ++stats_.refplane_skipped;  // the previous one is still running: try again at the next window
+    if (queue_.Busy(SolveQueue::Lane::kRefplane) || deferred_refplane_) {
+      ++stats_.refplane_skipped;  // the previous one is still running or waiting: try again at the next window
     } else {
       last_refplane_utime_ = Now();
-      std::shared_ptr<RefplaneJob> rjob = PrepareRefplane(sel.indices);
-      queue_.Submit(SolveQueue::Lane::kRefplane, [this, rjob] { ExecuteRefplane(rjob.get()); },
-                    [this, rjob] { CompleteRefplane(rjob.get()); });
+      // Prepared from this window's keyframes now, started when the planar solve completes
+      // (SubmitDeferredRefplane): the two then do not share the cores, and the reference-plane solve has the
+      // gap until the next window to itself (docs/architecture.md "Where each policy lives").
+      deferred_refplane_ = PrepareRefplane(sel.indices);
     }
   }
   if (queue_.Submit(SolveQueue::Lane::kPlanar, [this, job] { ExecutePlanar(job.get()); },
@@ -370,6 +381,15 @@ void Reconstructor::CompletePlanar(PlanarJob* job) {
   }
   const PlanarMessageInfo info{job->window_utime, planar_seq_++, latency_ms, options_.deterministic ? 0.0 : solve_ms};
   sink_->OnPlanar(PlanarMotionMessage(published, cameras, info));
+  SubmitDeferredRefplane();
+}
+
+void Reconstructor::SubmitDeferredRefplane() {
+  if (!deferred_refplane_) return;
+  std::shared_ptr<RefplaneJob> rjob = std::move(deferred_refplane_);
+  deferred_refplane_.reset();
+  queue_.Submit(SolveQueue::Lane::kRefplane, [this, rjob] { ExecuteRefplane(rjob.get()); },
+                [this, rjob] { CompleteRefplane(rjob.get()); });
 }
 
 std::shared_ptr<Reconstructor::RefplaneJob> Reconstructor::PrepareRefplane(const std::vector<int>& keyframes) {
@@ -486,6 +506,7 @@ void Reconstructor::Finish(bool solve_pending) {
   // here on every solve runs inline.
   queue_.StopAsync(/*finish_waiting=*/solve_pending);
   finished_ = true;
+  SubmitDeferredRefplane();  // its window's planar job was superseded or dropped: solved now, inline
   if (solve_pending) {
     for (sync::SyncedFrame& f : sync_.Flush()) OnSynced(std::move(f));
     if (window_.Pending()) SolveWindow();

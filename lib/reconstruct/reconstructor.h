@@ -88,6 +88,8 @@ struct ReconstructorStats {
   int64_t refplane_ok = 0;
   int64_t windows_superseded = 0;  // async: a due window replaced a waiting one (never solved)
   int64_t refplane_skipped = 0;    // async: a due reference-plane solve skipped, the previous one still running
+  int64_t windows_held = 0;        // async: frames at which a due window waited for the running solve because the
+                                   // rig had no estimate to start it warm (Reconstructor::SolveWindow)
   std::vector<double> solve_ms;   // wall clock per planar window (selection + solve + merge), in order
   std::vector<double> solve_cpu_ms;  // the same on the CPU clock of the threads doing it (robust on a shared machine)
   std::vector<double> refplane_ms;   // wall clock per reference-plane solve (assembly + solve)
@@ -147,6 +149,7 @@ class Reconstructor {
   std::shared_ptr<RefplaneJob> PrepareRefplane(const std::vector<int>& keyframes);
   void ExecuteRefplane(RefplaneJob* job);
   void CompleteRefplane(RefplaneJob* job);
+  void SubmitDeferredRefplane();  // the reference-plane job prepared with a window, if any
   int64_t Now() const { return clock_ ? clock_() : 0; }
   // The TAGS_ validator behind InputTimeline (input_timeline.h): a replay starting over -> StartOver().
   bus::Validator<tag_frame_t> TimelineValidator();
@@ -184,6 +187,7 @@ class Reconstructor {
   int64_t planar_seq_ = 0, refplane_seq_ = 0, status_seq_ = 0;
   int64_t next_status_utime_ = 0;
   int64_t last_refplane_utime_ = 0;
+  std::shared_ptr<RefplaneJob> deferred_refplane_;  // prepared with a window, submitted when a planar solve completes
   RecentSamples solve_ms_{64}, latency_ms_{64};
   ReconstructorStats stats_;
   bool finished_ = false;

@@ -8,12 +8,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <atomic>
 #include <condition_variable>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <mutex>
 #include <random>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -439,6 +441,10 @@ class BlockingSolver : public PlanarWindowSolver {
     released_ = true;
     cv_.notify_all();
   }
+  void Hold() {
+    std::lock_guard<std::mutex> lock(mu_);
+    released_ = false;
+  }
   bool WaitEntered(int n) {
     std::unique_lock<std::mutex> lock(mu_);
     return cv_.wait_for(lock, std::chrono::seconds(20), [&] { return entered_ >= n; });
@@ -457,13 +463,16 @@ class BlockingSolver : public PlanarWindowSolver {
 };
 
 // The point of the workers: while a solve is stuck, every frame is still ingested and synchronised, due
-// windows wait in one slot (the newest replacing older ones), and nothing is lost on the input side.
+// windows wait in one slot (the newest replacing older ones), and nothing is lost on the input side. Before the
+// rig has an estimate, a due window is not queued behind the running solve at all (it could only start cold):
+// it stays due and is taken, warm, after that solve completed.
 TEST(Reconstructor, AsyncIngestNeverWaitsForASlowSolve) {
   SceneOptions so;
-  so.duration_s = 6;
+  so.duration_s = 10;
   SyntheticRig rig(so);
   const config::RigConfig cfg = rig.Config(30, 10);
   const std::vector<Event> events = ToEvents(rig.Events());
+  const std::size_t half = events.size() / 2;
   MemorySink sink;
   OracleSolver oracle(&rig);
   BlockingSolver blocking(&oracle);
@@ -473,32 +482,118 @@ TEST(Reconstructor, AsyncIngestNeverWaitsForASlowSolve) {
   opt.async_solve = true;
   auto rec = std::make_unique<Reconstructor>(cfg, opt, &blocking, nullptr, &sink, [&now] { return now; });
   rec->Attach(&router);
-  for (const Event& e : events) {
-    now = e.timestamp;
-    router.Dispatch(e.data.data(), e.data.size(), bus::ReceiveInfo{e.channel, e.timestamp, e.data.size()});
-    rec->Tick();
-  }
-  // All input went through while the first solve was held.
+  auto dispatch = [&](std::size_t from, std::size_t to) {
+    for (std::size_t i = from; i < to; ++i) {
+      const Event& e = events[i];
+      now = e.timestamp;
+      router.Dispatch(e.data.data(), e.data.size(), bus::ReceiveInfo{e.channel, e.timestamp, e.data.size()});
+      rec->Tick();
+    }
+  };
+  // First half (5 s) while the first solve is held: all input went through; no rig estimate yet, so the due
+  // windows were held, none queued or superseded.
+  dispatch(0, half);
   ASSERT_TRUE(blocking.WaitEntered(1));
   EXPECT_EQ(blocking.entered(), 1);
-  EXPECT_GE(rec->stats().synced_frames, 175);  // 6 s at 30 Hz
+  EXPECT_GE(rec->stats().synced_frames, 140);  // 5 s at 30 Hz
   EXPECT_EQ(rec->stats().windows, 0);          // nothing completed yet
   EXPECT_TRUE(sink.planar.empty());
-  // 30-frame window, step 10: windows due at frames 30, 40, ..., 170 -> 1 running, 1 waiting, the rest superseded.
+  EXPECT_EQ(rec->stats().windows_superseded, 0);
+  EXPECT_GE(rec->stats().windows_held, 100);  // every frame after the first window was due, ~5 s x 30 Hz - 30
+  blocking.Release();
+  rec->WaitForSolves();
+  EXPECT_EQ(rec->stats().windows, 1);
+  EXPECT_EQ(rec->stats().windows_ok, 1);
+  // Second half with a rig estimate, the solver held again: 1 running, 1 waiting, the rest superseded
+  // (5 s at step 10: ~15 windows due).
+  blocking.Hold();
+  dispatch(half, events.size());
+  ASSERT_TRUE(blocking.WaitEntered(2));
+  EXPECT_EQ(rec->stats().windows, 1);
   EXPECT_GE(rec->stats().windows_superseded, 12);
   blocking.Release();
   rec->WaitForSolves();
-  EXPECT_EQ(blocking.entered(), 2);  // the running one and the newest waiting one
-  EXPECT_EQ(rec->stats().windows, 2);
-  EXPECT_EQ(rec->stats().windows_ok, 2);
-  ASSERT_EQ(sink.planar.size(), 2u);
-  EXPECT_LT(sink.planar[0].utime, sink.planar[1].utime);
-  // The trajectory covers every synchronised frame up to the newest one although only 2 windows were solved.
+  EXPECT_EQ(blocking.entered(), 3);  // the first, the running one and the newest waiting one
+  EXPECT_EQ(rec->stats().windows, 3);
+  EXPECT_EQ(rec->stats().windows_ok, 3);
+  ASSERT_EQ(sink.planar.size(), 3u);
+  EXPECT_LT(sink.planar[1].utime, sink.planar[2].utime);
+  // The trajectory covers every synchronised frame up to the newest one although only 3 windows were solved.
   EXPECT_GE(rec->trajectory().size(), static_cast<std::size_t>(rec->stats().synced_frames - 2));
   // Stopping with nothing pending joins the workers promptly.
   rec->Finish(/*solve_pending=*/false);
   EXPECT_EQ(sink.status.back().state, "stopping");
   rec.reset();
+}
+
+// A planar solver that takes 30 ms, and a reference-plane solver (10 ms) that notes whether a planar solve was
+// running when it started or ended.
+class TimedPlanar : public PlanarWindowSolver {
+ public:
+  explicit TimedPlanar(PlanarWindowSolver* inner) : inner_(inner) {}
+  planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) override {
+    ++running;
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    planar::PlanarResult r = inner_->Solve(obs, options);
+    --running;
+    return r;
+  }
+  std::atomic<int> running{0};
+
+ private:
+  PlanarWindowSolver* inner_;
+};
+class OverlapProbe : public RefplaneWindowSolver {
+ public:
+  explicit OverlapProbe(const TimedPlanar* planar) : planar_(planar) {}
+  refplane::RefPlaneResult Solve(const io::Observations&, const std::vector<std::string>&) override {
+    ++calls;
+    bool overlap = planar_->running.load() > 0;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    overlap = overlap || planar_->running.load() > 0;
+    if (overlap) ++overlaps;
+    refplane::RefPlaneResult r;
+    r.status = r.linear_status = refplane::Status::kTooFewViews;
+    return r;
+  }
+  std::atomic<int> calls{0}, overlaps{0};
+
+ private:
+  const TimedPlanar* planar_;
+};
+
+// Live, a reference-plane solve is prepared with a window but starts when that window's planar solve has
+// completed: the two never share the cores (the slowest windows of the table rig were those next to a
+// reference-plane solve, bench/RESULTS.md session 19), and each reference-plane result still comes.
+TEST(Reconstructor, AsyncReferencePlaneSolveStartsAfterItsWindowsPlanarSolve) {
+  SceneOptions so;
+  so.duration_s = 8;
+  SyntheticRig rig(so);
+  const config::RigConfig cfg = rig.Config(30, 10);
+  ASSERT_TRUE(cfg.tags.reference_id.has_value());
+  const std::vector<Event> events = ToEvents(rig.Events());
+  MemorySink sink;
+  OracleSolver oracle(&rig);
+  TimedPlanar planar(&oracle);
+  OverlapProbe refplane(&planar);
+  int64_t now = 0;
+  bus::MessageRouter router;
+  ReconstructorOptions opt;
+  opt.async_solve = true;
+  Reconstructor rec(cfg, opt, &planar, &refplane, &sink, [&now] { return now; });
+  rec.Attach(&router);
+  for (const Event& e : events) {
+    now = e.timestamp;
+    router.Dispatch(e.data.data(), e.data.size(), bus::ReceiveInfo{e.channel, e.timestamp, e.data.size()});
+    rec.WaitForSolves();  // a window's solves finish before the next frame, as at 30 fps with 30 ms solves
+    rec.Tick();
+  }
+  rec.Finish();
+  EXPECT_GE(refplane.calls.load(), 3);  // 8 s, one every refplane_period_us (2 s)
+  EXPECT_EQ(refplane.overlaps.load(), 0);
+  EXPECT_EQ(static_cast<int>(sink.refplane.size()), refplane.calls.load());
+  EXPECT_EQ(rec.stats().refplane_solves, refplane.calls.load());
+  EXPECT_GT(rec.stats().windows_ok, 10);
 }
 
 }  // namespace

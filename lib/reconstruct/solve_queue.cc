@@ -47,7 +47,12 @@ bool SolveQueue::Submit(Lane lane, std::function<void()> work, std::function<voi
 }
 
 bool SolveQueue::Busy(Lane lane) const {
-  return async_ && !workers_[static_cast<std::size_t>(lane)]->Idle();
+  if (!async_) return false;
+  const auto l = static_cast<std::size_t>(lane);
+  if (!workers_[l]->Idle()) return true;
+  // Idle: a job that finished has already queued its completion (inside the worker's task), so this sees it.
+  std::lock_guard<std::mutex> lock(mu_);
+  return !done_[l].empty();
 }
 
 void SolveQueue::Poll() {
@@ -66,8 +71,15 @@ void SolveQueue::Poll() {
 
 void SolveQueue::WaitIdle() {
   if (!async_) return;
-  for (auto& w : workers_) w->WaitIdle();
-  Poll();
+  // A completion may submit another job (the service starts a reference-plane solve when a window completes):
+  // idle means idle after the completions ran.
+  bool busy = true;
+  while (busy) {
+    for (auto& w : workers_) w->WaitIdle();
+    Poll();
+    busy = false;
+    for (auto& w : workers_) busy = busy || !w->Idle();
+  }
 }
 
 void SolveQueue::StopAsync(bool finish_waiting) {
@@ -76,8 +88,8 @@ void SolveQueue::StopAsync(bool finish_waiting) {
     for (auto& w : workers_) w->WaitIdle();
   }
   for (auto& w : workers_) w->Stop();
+  async_ = false;  // before the completions: what they submit runs inline instead of going to a stopped worker
   Poll();
-  async_ = false;
 }
 
 }  // namespace rigrecon::reconstruct

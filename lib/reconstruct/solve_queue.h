@@ -34,11 +34,12 @@ class SolveQueue {
 
   // Returns true if the job superseded a waiting job of the lane (whose work and complete never run).
   bool Submit(Lane lane, std::function<void()> work, std::function<void()> complete);
-  // Async: a job of the lane is running or waiting. Inline: false.
+  // Async: a job of the lane is running or waiting, or finished with its completion not yet run (Poll). Inline:
+  // false.
   bool Busy(Lane lane) const;
   // Runs the completions of the jobs finished so far (loop thread). No-op when nothing finished.
   void Poll();
-  // Async: blocks until every lane is idle, then Poll(). Inline: no-op.
+  // Async: blocks until every lane is idle, then Poll(), until no completion submitted more work. Inline: no-op.
   void WaitIdle();
   // Async -> inline: if `finish_waiting`, lets waiting jobs run first; then stops the workers (a job still
   // waiting is dropped, a running one finishes), polls, and from then on every Submit runs inline.
@@ -50,7 +51,7 @@ class SolveQueue {
  private:
   bool async_;
   int fd_ = -1;
-  std::mutex mu_;
+  mutable std::mutex mu_;
   std::array<std::vector<std::function<void()>>, kNumLanes> done_;  // per lane, filled by the workers
   std::array<std::unique_ptr<SolveWorker>, kNumLanes> workers_;     // last: stopped before the rest goes
 };

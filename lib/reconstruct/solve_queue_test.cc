@@ -101,9 +101,11 @@ TEST(SolveQueue, EventFdAnnouncesAndLanesCompleteInOrder) {
   pollfd p{q.fd(), POLLIN, 0};
   ASSERT_EQ(poll(&p, 1, 5000), 1);  // the reference-plane job finished
   gate.Open();
-  // Wait for the planar job to finish without polling its completion, then complete both in one Poll.
-  while (q.Busy(Lane::kPlanar)) std::this_thread::yield();
-  q.Poll();
+  // The planar job finished but its completion has not run: still busy (a due window must not start
+  // behind it); WaitIdle then completes both in one Poll.
+  EXPECT_TRUE(q.Busy(Lane::kPlanar));
+  q.WaitIdle();
+  EXPECT_FALSE(q.Busy(Lane::kPlanar));
   EXPECT_EQ(completed, (std::vector<std::string>{"refplane", "planar"}));
   p.revents = 0;
   EXPECT_EQ(poll(&p, 1, 0), 0);  // Poll consumed the announcement

@@ -59,21 +59,8 @@ const PrepScene& Scene() {
     std::filesystem::remove_all(dir);
     s->cfg.reconstruct.keyframe_history = 600;
 
-    for (const auto& c : s->cfg.cameras) s->context.camera_ids.push_back(c.id);
-    s->context.object_tags.insert(s->cfg.tags.object_ids.begin(), s->cfg.tags.object_ids.end());
-    s->context.static_tags.insert(s->cfg.tags.world_ids.begin(), s->cfg.tags.world_ids.end());
-    if (s->cfg.tags.reference_id) s->context.static_tags.insert(*s->cfg.tags.reference_id);
-
-    sync::SyncOptions so;
-    for (const auto& c : s->cfg.cameras) {
-      so.cameras.push_back(c.id);
-      so.clock_offset_us[c.id] = c.clock_offset_us;
-    }
-    so.period_us = s->cfg.reconstruct.period_us;
-    so.tolerance_us = s->cfg.reconstruct.sync_tolerance_us;
-    so.max_buffer_frames = s->cfg.reconstruct.max_buffer_frames;
-    so.max_delay_us = s->cfg.reconstruct.sync_max_delay_us;
-    sync::FrameSynchronizer sync(so);
+    s->context = MakeWindowContext(s->cfg);
+    sync::FrameSynchronizer sync(MakeSyncOptions(s->cfg));
     auto keep = [&](std::vector<sync::SyncedFrame> frames) {
       for (auto& f : frames) {
         s->history.push_back(std::move(f));
@@ -83,13 +70,7 @@ const PrepScene& Scene() {
     for (const Event& e : testing::TagFrameEvents(obs, s->cfg)) {  // as Reconstructor::OnTagFrame takes them
       tag_frame_t m;
       m.decode(e.data.data(), 0, static_cast<int>(e.data.size()));
-      sync::PointMap points;
-      for (const tag_detection_t& d : m.detections) {
-        if (!s->context.object_tags.count(d.id) && !s->context.static_tags.count(d.id)) continue;
-        for (int c = 0; c < 4; ++c) points[sync::PointId(d.id, c)] = Eigen::Vector2d(d.corners[c][0], d.corners[c][1]);
-        points[sync::PointId(d.id, -1)] = Eigen::Vector2d(d.center[0], d.center[1]);
-      }
-      sync.Add(m.camera_id, m.utime, m.seq, std::move(points));
+      sync.Add(m.camera_id, m.utime, m.seq, RolePoints(m, s->context));
       keep(sync.Poll());
     }
     keep(sync.Flush());
@@ -103,7 +84,7 @@ const PrepScene& Scene() {
     const PlanarInput in = PlanarObservations(earlier, earlier_keys, s->context);
     const planar::PlanarProblemBuild build = planar::BuildPlanarProblem(in.obs);
     if (!build.ok) throw std::runtime_error("window_prep_bench: " + build.message);
-    planar::PlanarPipelineOptions po = planar::RealTimePipelineOptions();
+    planar::PlanarPipelineOptions po = WindowPlanarOptions(s->cfg.reconstruct);
     UsePerspectiveWhereCalibrated(s->cfg, &po);
     const planar::PlanarResult r = planar::SolvePlanarWindow(build.problem, po);
     if (!r.ok()) throw std::runtime_error("window_prep_bench: the rig estimate's window is " + r.BriefReport());
@@ -177,12 +158,8 @@ void BM_WarmWindowSolve(benchmark::State& state) {
   const PrepScene& s = Scene();
   const PlanarInput in = PlanarObservations(s.history, s.keyframes, s.context);
   const planar::PlanarProblemBuild build = planar::BuildPlanarProblem(in.obs);
-  planar::PlanarPipelineOptions po = planar::RealTimePipelineOptions();
   const config::ReconstructConfig& rc = s.cfg.reconstruct;
-  po.refine = rc.refine;
-  po.refinement.max_iterations = rc.solver.planar_max_iterations;
-  po.refinement.function_tolerance = rc.solver.planar_function_tolerance;
-  po.refinement.parameter_tolerance = rc.solver.planar_parameter_tolerance;
+  planar::PlanarPipelineOptions po = WindowPlanarOptions(rc);  // as Reconstructor::PreparePlanar
   UsePerspectiveWhereCalibrated(s.cfg, &po);
   po.time_budget_ms = rc.live_refine_budget_ms;
   po.perspective.num_threads = static_cast<int>(state.range(0));

@@ -27,31 +27,8 @@ std::string Join(const std::vector<std::string>& v) {
   return s;
 }
 
-sync::SyncOptions MakeSyncOptions(const config::RigConfig& rig) {
-  sync::SyncOptions s;
-  for (const auto& c : rig.cameras) {
-    s.cameras.push_back(c.id);
-    s.clock_offset_us[c.id] = c.clock_offset_us;
-  }
-  s.period_us = rig.reconstruct.period_us;
-  s.tolerance_us = rig.reconstruct.sync_tolerance_us;
-  s.max_buffer_frames = rig.reconstruct.max_buffer_frames;
-  s.max_delay_us = rig.reconstruct.sync_max_delay_us;
-  return s;
-}
-
 SlidingWindowOptions MakeWindowOptions(const config::ReconstructConfig& r) {
   return {r.window, r.step, r.keyframe_history, r.keyframe_min_coverage};
-}
-
-// The planar pipeline's settings of a window: the service's real-time settings (reconstruct.solver).
-planar::PlanarPipelineOptions PlanarOptions(const config::ReconstructConfig& r) {
-  planar::PlanarPipelineOptions o = planar::RealTimePipelineOptions();
-  o.refine = r.refine;
-  o.refinement.max_iterations = r.solver.planar_max_iterations;
-  o.refinement.function_tolerance = r.solver.planar_function_tolerance;
-  o.refinement.parameter_tolerance = r.solver.planar_parameter_tolerance;
-  return o;
 }
 
 MergePolicy MakeMergePolicy(const config::ReconstructConfig& r) {
@@ -74,7 +51,7 @@ std::vector<int64_t> ConfiguredOffsets(const config::RigConfig& rig) {
 // Checked before any member is built from it.
 const config::RigConfig& Checked(const config::RigConfig& rig) {
   rig.Check();
-  PlanarOptions(rig.reconstruct).Check();
+  WindowPlanarOptions(rig.reconstruct).Check();
   if (rig.tags.object_ids.empty()) throw InputError("reconstruct: tags.object_ids is empty (the planar solver needs them)");
   return rig;
 }
@@ -103,10 +80,7 @@ Reconstructor::Reconstructor(const config::RigConfig& rig, ReconstructorOptions 
       queue_(options.async_solve, rig.reconstruct.live_background_nice) {
   RIGRECON_CHECK(planar_ != nullptr);
   RIGRECON_CHECK(sink_ != nullptr);
-  for (const auto& c : rig.cameras) context_.camera_ids.push_back(c.id);
-  context_.object_tags.insert(rig.tags.object_ids.begin(), rig.tags.object_ids.end());
-  context_.static_tags.insert(rig.tags.world_ids.begin(), rig.tags.world_ids.end());
-  if (rig.tags.reference_id) context_.static_tags.insert(*rig.tags.reference_id);
+  context_ = MakeWindowContext(rig);
   frames_accepted_.assign(context_.camera_ids.size(), 0);
   last_frame_utime_.assign(context_.camera_ids.size(), 0);
   bus::TagFrameLimits limits;
@@ -171,12 +145,7 @@ void Reconstructor::OnTagFrame(const tag_frame_t& frame, const bus::ReceiveInfo&
   ++frames_accepted_[kk];
   last_frame_utime_[kk] = std::max(last_frame_utime_[kk], frame.utime);
   context_.image_size[frame.camera_id] = {frame.width, frame.height};
-  sync::PointMap points;
-  for (const tag_detection_t& d : frame.detections) {
-    if (context_.object_tags.count(d.id) == 0 && context_.static_tags.count(d.id) == 0) continue;
-    for (int c = 0; c < 4; ++c) points[sync::PointId(d.id, c)] = Eigen::Vector2d(d.corners[c][0], d.corners[c][1]);
-    points[sync::PointId(d.id, -1)] = Eigen::Vector2d(d.center[0], d.center[1]);
-  }
+  sync::PointMap points = RolePoints(frame, context_);
   if (const auto moved = clocks_.Observe(k, frame.utime, frame.seq, points)) sync_.SetClockOffset(k, *moved);
   sync_.Add(frame.camera_id, frame.utime, frame.seq, std::move(points));
   for (sync::SyncedFrame& f : sync_.Poll()) OnSynced(std::move(f));
@@ -291,7 +260,7 @@ void Reconstructor::SolveWindow() {
 std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const KeyframeSelection& sel) {
   auto job = std::make_shared<PlanarJob>();
   job->input = PlanarObservations(window_.history(), sel.indices, context_);
-  job->options = PlanarOptions(rig_cfg_.reconstruct);
+  job->options = WindowPlanarOptions(rig_cfg_.reconstruct);
   UsePerspectiveWhereCalibrated(rig_cfg_, &job->options);  // intrinsics of every camera: docs/math.md §D.3
   if (queue_.async()) {  // live (replay and tests solve inline, one thread: bit-identical results)
     job->options.time_budget_ms = rig_cfg_.reconstruct.live_refine_budget_ms;

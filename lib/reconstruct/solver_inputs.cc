@@ -29,6 +29,47 @@ int TagOf(const std::string& point_id) {
   }
 }
 
+WindowContext MakeWindowContext(const config::RigConfig& rig) {
+  WindowContext c;
+  for (const auto& cam : rig.cameras) c.camera_ids.push_back(cam.id);
+  c.object_tags.insert(rig.tags.object_ids.begin(), rig.tags.object_ids.end());
+  c.static_tags.insert(rig.tags.world_ids.begin(), rig.tags.world_ids.end());
+  if (rig.tags.reference_id) c.static_tags.insert(*rig.tags.reference_id);
+  return c;
+}
+
+sync::PointMap RolePoints(const tag_frame_t& frame, const WindowContext& context) {
+  sync::PointMap points;
+  for (const tag_detection_t& d : frame.detections) {
+    if (context.object_tags.count(d.id) == 0 && context.static_tags.count(d.id) == 0) continue;
+    for (int c = 0; c < 4; ++c) points[sync::PointId(d.id, c)] = Eigen::Vector2d(d.corners[c][0], d.corners[c][1]);
+    points[sync::PointId(d.id, -1)] = Eigen::Vector2d(d.center[0], d.center[1]);
+  }
+  return points;
+}
+
+sync::SyncOptions MakeSyncOptions(const config::RigConfig& rig) {
+  sync::SyncOptions s;
+  for (const auto& c : rig.cameras) {
+    s.cameras.push_back(c.id);
+    s.clock_offset_us[c.id] = c.clock_offset_us;
+  }
+  s.period_us = rig.reconstruct.period_us;
+  s.tolerance_us = rig.reconstruct.sync_tolerance_us;
+  s.max_buffer_frames = rig.reconstruct.max_buffer_frames;
+  s.max_delay_us = rig.reconstruct.sync_max_delay_us;
+  return s;
+}
+
+planar::PlanarPipelineOptions WindowPlanarOptions(const config::ReconstructConfig& r) {
+  planar::PlanarPipelineOptions o = planar::RealTimePipelineOptions();
+  o.refine = r.refine;
+  o.refinement.max_iterations = r.solver.planar_max_iterations;
+  o.refinement.function_tolerance = r.solver.planar_function_tolerance;
+  o.refinement.parameter_tolerance = r.solver.planar_parameter_tolerance;
+  return o;
+}
+
 PlanarInput PlanarObservations(const std::deque<sync::SyncedFrame>& history, const std::vector<int>& keyframes,
                                const WindowContext& context) {
   PlanarInput in;

@@ -31,6 +31,16 @@ struct WindowContext {
   std::map<std::string, std::pair<int, int>> image_size;   // camera -> (width, height), px
 };
 
+// The rig YAML's camera order and tag roles (image sizes are filled in as frames arrive).
+WindowContext MakeWindowContext(const config::RigConfig& rig);
+// A tag frame's points as the synchroniser takes them: the 4 corners and the centre of every tag that has a role
+// (object, world or reference tag); other tags are left out.
+sync::PointMap RolePoints(const tag_frame_t& frame, const WindowContext& context);
+// The service's synchroniser settings (reconstruct.* sync keys, cameras' clock offsets) and every window's planar
+// pipeline settings (the real-time pipeline with reconstruct.refine and reconstruct.solver.planar_*).
+sync::SyncOptions MakeSyncOptions(const config::RigConfig& rig);
+planar::PlanarPipelineOptions WindowPlanarOptions(const config::ReconstructConfig& r);
+
 // The tag id of a point id "<tag>:<k>" (-1 if it has none).
 int TagOf(const std::string& point_id);
 

@@ -2,7 +2,7 @@
 rigrecon_add_library(planar
   SOURCES planar_solver.cc planar_solver_steps.cc planar_pipeline.cc planar_scene.cc planar_alignment.cc planar_refinement.cc
           planar_result_io.cc planar_names.cc
-          perspective_solver.cc perspective_projection.cc perspective_scene.cc perspective_eval.cc perspective_window.cc
+          perspective_solver.cc perspective_projection.cc perspective_scene.cc perspective_eval.cc perspective_window.cc perspective_tag_start.cc
   DEPS rigrecon::common rigrecon::io rigrecon::camera Eigen3::Eigen
   PRIVATE_DEPS rigrecon::linalg Ceres::ceres)
 
@@ -14,6 +14,7 @@ rigrecon_add_test(planar_degenerate_test SOURCES planar_degenerate_test.cc DEPS 
 # tree; the same code runs under ASan in perspective_pipeline_test and the perspective service test.
 rigrecon_add_test(perspective_projection_test SOURCES perspective_projection_test.cc DEPS rigrecon::planar Ceres::ceres)
 rigrecon_add_test(perspective_solver_test SOURCES perspective_solver_test.cc DEPS rigrecon::planar LABELS slow nosan)
+rigrecon_add_test(perspective_tag_start_test SOURCES perspective_tag_start_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(perspective_pipeline_test SOURCES perspective_pipeline_test.cc DEPS rigrecon::planar)
 rigrecon_add_test(planar_refinement_test SOURCES planar_refinement_test.cc DEPS rigrecon::planar Ceres::ceres)
 

@@ -20,6 +20,7 @@
 #include "common/check.h"
 #include "planar/perspective_eval.h"
 #include "planar/perspective_projection.h"
+#include "planar/perspective_tag_start.h"
 
 namespace rigrecon::planar {
 namespace {
@@ -120,17 +121,6 @@ bool LayoutMatches(const PerspectivePlanarProblem& p, const PerspectivePlanarSol
   return true;
 }
 
-// Tag corner "<tag>:<k>" -> (tag, k), k in 0..3.
-bool ParseCorner(const std::string& id, std::string* tag, int* k) {
-  const auto colon = id.rfind(':');
-  if (colon == std::string::npos || colon + 2 != id.size() || colon == 0) return false;
-  const char c = id[colon + 1];
-  if (c < '0' || c > '3') return false;
-  *tag = id.substr(0, colon);
-  *k = c - '0';
-  return true;
-}
-
 }  // namespace
 
 void PerspectivePlanarOptions::Check() const {
@@ -148,7 +138,8 @@ std::string PerspectivePlanarSummary::BriefReport() const {
   std::ostringstream os;
   os << "perspective planar: " << StatusName(status) << ", F=" << num_frames << " K=" << num_cameras
      << " N=" << num_points << ", RMS " << rms_px << " px (start " << initial_rms_px << " px, start " << best_start
-     << " of " << starts_tried << ", " << starts_converged << " converged), " << iterations << " iterations, "
+     << " of " << starts_tried << (best_start >= 0 && best_start == tag_start ? ": tag poses" : "") << ", "
+     << starts_converged << " converged), " << iterations << " iterations, "
      << total_ms << " ms";
   if (!message.empty()) os << ": " << message;
   return os.str();
@@ -283,7 +274,7 @@ void ApplyPerspectiveGauge(double tag_size, PerspectivePlanarSolution* sol, doub
       for (std::size_t n = 0; n < c.point_ids.size(); ++n) {
         std::string tag;
         int k = 0;
-        if (!ParseCorner(c.point_ids[n], &tag, &k)) continue;
+        if (!ParseTagCorner(c.point_ids[n], &tag, &k)) continue;
         auto it = tags.emplace(tag, std::array<Eigen::Index, 4>{-1, -1, -1, -1}).first;
         it->second[static_cast<std::size_t>(k)] = static_cast<Eigen::Index>(n);
       }
@@ -558,6 +549,26 @@ bool Fail(PerspectivePlanarSummary* s, PlanarMotionStatus status, const std::str
 
 }  // namespace
 
+bool UndistortTracks(const PerspectivePlanarProblem& problem, PlanarMotionProblem* normalised, std::string* why) {
+  *normalised = problem.observations;
+  for (std::size_t k = 0; k < normalised->cameras.size() && k < problem.intrinsics.size(); ++k) {
+    const camera::Undistorter undistorter(problem.intrinsics[k]);
+    Eigen::MatrixXd& W = normalised->cameras[k].W;
+    for (Eigen::Index f = 0; f < W.rows(); ++f)
+      for (Eigen::Index j = 0; j + 1 < W.cols(); j += 2) {
+        const camera::UnprojectResult un = undistorter.Unproject(Eigen::Vector2d(W(f, j), W(f, j + 1)));
+        if (!un.ok()) {
+          if (why != nullptr)
+            *why = "camera '" + normalised->cameras[k].id + "': a pixel lies outside the invertible part of its lens model";
+          return false;
+        }
+        W(f, j) = un.xy.x();
+        W(f, j + 1) = un.xy.y();
+      }
+  }
+  return true;
+}
+
 bool JudgePerspectiveMotion(const PerspectivePlanarSolution& solution, const PerspectivePlanarOptions& options,
                             PlanarMotionStatus* status, std::string* message) {
   const Eigen::Index F = solution.angle.size();
@@ -628,24 +639,16 @@ bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const
 
   // 1. Normalised, undistorted coordinates.
   const auto t_init = Clock::now();
-  PlanarMotionProblem normalised = obs;
+  PlanarMotionProblem normalised;
+  {
+    std::string why;
+    if (!UndistortTracks(problem, &normalised, &why))
+      return finish(Fail(summary, PlanarMotionStatus::kInvalidInput, why));
+  }
   double mean_f = 0.0;
   for (int k = 0; k < K; ++k) {
     const auto& intr = problem.intrinsics[static_cast<std::size_t>(k)];
     mean_f += 0.5 * (intr.K[0] + intr.K[1]) / K;
-    const camera::Undistorter undistorter(intr);
-    Eigen::MatrixXd& W = normalised.cameras[static_cast<std::size_t>(k)].W;
-    for (Eigen::Index f = 0; f < W.rows(); ++f)
-      for (Eigen::Index j = 0; j + 1 < W.cols(); j += 2) {
-        const camera::UnprojectResult un = undistorter.Unproject(Eigen::Vector2d(W(f, j), W(f, j + 1)));
-        const Eigen::Vector2d& xy = un.xy;
-        if (!un.ok())
-          return finish(Fail(summary, PlanarMotionStatus::kInvalidInput,
-                             "camera '" + obs.cameras[static_cast<std::size_t>(k)].id +
-                                 "': a pixel lies outside the invertible part of its lens model"));
-        W(f, j) = xy.x();
-        W(f, j + 1) = xy.y();
-      }
   }
 
   // 2. Affine closed form as the start. Its degeneracy tests are those of the affine model; with perspective
@@ -691,6 +694,17 @@ bool SolvePerspectivePlanarMotion(const PerspectivePlanarProblem& problem, const
       candidates.push_back(start);
       candidates.push_back(flipped);
       starts.push_back(std::move(start));
+    }
+  }
+  // The tag-pose start (perspective_tag_start.h, docs/math.md §D.3) when every camera sees a complete tag: it does
+  // not depend on the affine form's trigonometric step, whose local minima the affine starts share.
+  {
+    PerspectivePlanarSolution tag_start;
+    std::string why;
+    if (options.try_tag_start && TagPoseStart(normalised, problem.tag_size, &tag_start, &why)) {
+      summary->tag_start = static_cast<int>(starts.size());
+      candidates.push_back(tag_start);
+      starts.push_back(std::move(tag_start));
     }
   }
   if (starts.empty()) return finish(Fail(summary, affine_status, "affine start: " + affine_message));

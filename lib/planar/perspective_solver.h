@@ -14,6 +14,9 @@
 //   2. affine closed form (§A) on them, for several starts: both global reflections of its solution (the
 //      affine model cannot tell the sense of rotation; the perspective model can), each converted to a
 //      perspective rig (the scaled-orthographic camera's depth 1/rho placed in front of its points);
+//      and, when every camera sees a complete tag, a start from the tags' poses (perspective_tag_start.h:
+//      homography + Gauss-Newton pose per tag and frame, the axis and angles per camera, one linear fit for the
+//      rest; no affine model, so not caught in the affine starts' local minima);
 //   3. perspective bundle adjustment (Ceres, residual in pixels, exactly planar motion) from every start that
 //      has all points in front of their cameras; the lowest cost wins;
 //   4. the gauge (below) applied; metric scale from tag corners when the tag size is known;
@@ -61,6 +64,8 @@ struct PerspectivePlanarOptions {
   int num_threads = 1;                 // >= 1
   double max_time_ms = 0.0;            // wall-clock limit of each Ceres solve, ms; 0 = none (live budget only)
   bool try_reflections = true;         // both global reflections of the affine start (docs/math.md §D.1)
+  bool try_tag_start = true;           // also start from the tags' poses when every camera sees a whole tag
+                                       // (perspective_tag_start.h, docs/math.md §D.3)
 
   // Degeneracy on the perspective estimate (docs/math.md §D.1): the object does not rotate when every frame's
   // angle stays within this of frame 0's (rad).
@@ -91,9 +96,10 @@ struct PerspectivePlanarSummary {
   bool has_solution = false;  // a complete solution was written (status OK)
 
   int num_frames = 0, num_cameras = 0, num_points = 0;
-  int starts_tried = 0;       // affine starts converted to a perspective rig
+  int starts_tried = 0;       // starts: affine ones converted to a perspective rig, and the tag-pose start
   int starts_converged = 0;   // of those, refined with every point in front of its cameras
   int best_start = -1;
+  int tag_start = -1;         // index of the tag-pose start among the starts (-1: not possible)
   int cameras_repaired = 0;          // cameras re-seeded out of a local minimum of their own
   std::vector<double> start_rms_px;  // RMS after the start's first iterations (inf: rejected)
   double initial_rms_px = 0.0;       // best start, before refinement
@@ -135,6 +141,11 @@ void ApplyPerspectiveGauge(double tag_size, PerspectivePlanarSolution* solution,
 Eigen::MatrixXd ReprojectPerspectiveCamera(const PerspectivePlanarSolution& solution,
                                            const camera::CameraModel& intrinsics, int camera_index);
 double PerspectiveReprojectionRms(const PerspectivePlanarProblem& problem, const PerspectivePlanarSolution& solution);
+
+// Step 1 of the solver: every pixel undistorted to normalised pinhole coordinates (x = K^-1 u, lens inverted by
+// camera::Undistorter), same layout. False (reason in *why, naming the camera) for a pixel outside the invertible
+// part of the lens model.
+bool UndistortTracks(const PerspectivePlanarProblem& problem, PlanarMotionProblem* normalised, std::string* why);
 
 // Degeneracy judged on a perspective estimate in the output gauge (docs/math.md §D.3): kNoRotation when every
 // |alpha_f| < options.min_rotation_rad, kRotationWithoutFreeTranslation when t_f = c - R(alpha_f) s0 explains the

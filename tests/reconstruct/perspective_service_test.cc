@@ -124,7 +124,23 @@ struct TableRun {
   planar::PerspectiveErrors errors;
   int64_t first_utime = 0;  // µs, the earliest frame stamp
 };
-TableRun ReplayTableRig(const synth::SynthOptions& so, const std::string& name, MemorySink* sink) {
+// The service's planar solver with the perspective solver's tag-pose start switched off (docs/math.md §D.3): the
+// cold solve as it was before that start existed, for a test that needs a wrong first window.
+class WithoutTagStart : public PlanarWindowSolver {
+ public:
+  explicit WithoutTagStart(PlanarWindowSolver* inner) : inner_(inner) {}
+  planar::PlanarResult Solve(const io::Observations& obs, const planar::PlanarPipelineOptions& options) override {
+    planar::PlanarPipelineOptions o = options;
+    o.perspective.try_tag_start = false;
+    return inner_->Solve(obs, o);
+  }
+
+ private:
+  PlanarWindowSolver* inner_;
+};
+
+TableRun ReplayTableRig(const synth::SynthOptions& so, const std::string& name, MemorySink* sink,
+                        bool tag_start = true) {
   const fs::path dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   synth::WriteRig(so, dir.string(), /*images=*/false);
@@ -136,7 +152,9 @@ TableRun ReplayTableRig(const synth::SynthOptions& so, const std::string& name, 
   bus::MessageRouter router;
   ReconstructorOptions opt;
   opt.deterministic = true;
-  Reconstructor rec(cfg, opt, solvers.planar.get(), solvers.refplane.get(), sink, [&now] { return now; });
+  WithoutTagStart without(solvers.planar.get());
+  Reconstructor rec(cfg, opt, tag_start ? solvers.planar.get() : &without, solvers.refplane.get(), sink,
+                    [&now] { return now; });
   rec.Attach(&router);
   ReplayEvents(testing::TagFrameEvents(obs, cfg), &router, &rec, &now);
   TableRun run;
@@ -151,16 +169,17 @@ TableRun ReplayTableRig(const synth::SynthOptions& so, const std::string& name, 
   return run;
 }
 
-// A first window whose estimate is later replaced (re-anchored: seed 2 of the table rig, its first window at 3.8 px):
-// the frames posed through the replaced estimate are posed again with the new one. Before, they kept ~100 px poses
-// and the final estimate was NUMERICAL_FAILURE (trajectory RMS 30 px) although every window was OK at 0.2 px.
+// A first window whose estimate is later replaced (re-anchored: seed 2 of the table rig, its first window at 3.8 px
+// without the tag-pose start, which solves it now: switched off here to get that wrong window): the frames posed
+// through the replaced estimate are posed again with the new one. Before, they kept ~100 px poses and the final
+// estimate was NUMERICAL_FAILURE (trajectory RMS 30 px) although every window was OK at 0.2 px.
 TEST(PerspectiveService, ReanchoredEstimatePosesTheTrajectoryAgain) {
   synth::SynthOptions so = synth::PresetOptions("table");
   so.duration_s = 8;
   so.observation_noise_px = 0.2;
   so.seed = 2;
   MemorySink sink;
-  const TableRun run = ReplayTableRig(so, "perspective_service_reanchor_test", &sink);
+  const TableRun run = ReplayTableRig(so, "perspective_service_reanchor_test", &sink, /*tag_start=*/false);
   int reanchored = 0;
   for (const planar_motion_t& m : sink.planar) reanchored += m.message.find("replaced the rig estimate") != std::string::npos;
   std::printf("%d re-anchored windows of %zu; %s\n", reanchored, sink.planar.size(), run.estimate.BriefReport().c_str());
@@ -168,6 +187,34 @@ TEST(PerspectiveService, ReanchoredEstimatePosesTheTrajectoryAgain) {
   ASSERT_TRUE(run.estimate.ok()) << run.estimate.message;
   EXPECT_LT(run.estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
   EXPECT_GE(run.estimate.solution.utimes.size(), static_cast<std::size_t>(0.9 * so.duration_s * 30));
+}
+
+// The same start-up with the tag-pose start (docs/math.md §D.3): the first (cold) window is at the noise floor,
+// nothing is re-anchored, and the estimate is far closer to the truth than the re-anchored one above (measured:
+// camera orientation 0.075 deg, position 12.6 mm, trajectory 4.4 mm; the re-anchored one: 0.25 deg, 2.5 m, 240 mm
+// with a reprojection RMS of 0.26 px -- a per-camera gauge gone wrong that the RMS does not show).
+TEST(PerspectiveService, TagPoseStartSolvesTheFirstWindowOfTheStartUp) {
+  synth::SynthOptions so = synth::PresetOptions("table");
+  so.duration_s = 8;
+  so.observation_noise_px = 0.2;
+  so.seed = 2;
+  MemorySink sink;
+  const TableRun run = ReplayTableRig(so, "perspective_service_tag_start_test", &sink);
+  ASSERT_FALSE(sink.planar.empty());
+  const planar_motion_t& first = sink.planar.front();
+  std::printf("first window: %s %.3f px %s; %s\n", first.status == 0 ? "OK" : "not OK", first.rms_px,
+              first.message.c_str(), run.estimate.BriefReport().c_str());
+  std::printf("cameras: orientation max %.3f deg, position max %.1f mm; trajectory RMS %.1f mm\n",
+              run.errors.camera_orientation_max_deg, 1000 * run.errors.camera_position_max, 1000 * run.errors.t_rms);
+  EXPECT_EQ(first.status, 0);
+  EXPECT_LT(first.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
+  for (const planar_motion_t& m : sink.planar)
+    EXPECT_EQ(m.message.find("replaced the rig estimate"), std::string::npos) << m.message;
+  ASSERT_TRUE(run.estimate.ok()) << run.estimate.message;
+  ASSERT_TRUE(run.errors.valid) << run.errors.message;
+  EXPECT_LT(run.errors.camera_orientation_max_deg, 0.3);
+  EXPECT_LT(run.errors.camera_position_max, 0.05);  // m
+  EXPECT_LT(run.errors.t_rms, 0.01);                // m
 }
 
 // The same rig rendered with camera clock offsets of tens of ms that the service is not told: the live estimate is

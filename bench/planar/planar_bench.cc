@@ -2,6 +2,8 @@
 //   * whole closed-form solve vs one full thin BDCSVD of W (the naive baseline), K=4 cameras x 20 points,
 //     F = 60 and 300, 0.5 px noise: build/bench/planar_bench --benchmark_repetitions=9
 //     --benchmark_report_aggregates_only=true
+//   * the cold perspective solve of a table-rig start-up window (tests/data/planar/table_cold_window.json) with
+//     and without the tag-pose start, and that start alone: --benchmark_filter='ColdWindow|TagPoseStart'
 //   * accuracy table (RMS, motion/camera/point errors vs sigma, closed form and refined, affine and perspective):
 //     build/bench/planar_bench --accuracy
 #include <algorithm>
@@ -16,10 +18,12 @@
 #include "planar/planar_refinement.h"
 #include "planar/perspective_scene.h"
 #include "planar/perspective_solver.h"
+#include "planar/perspective_tag_start.h"
 #include "planar/perspective_window.h"
 #include "planar/planar_pipeline.h"
 #include "planar/planar_scene.h"
 #include "planar/planar_solver.h"
+#include "io/observations.h"
 
 namespace rigrecon::planar {
 namespace {
@@ -184,6 +188,46 @@ void BM_LiveWindow(benchmark::State& state) {
       r.perspective_warm ? r.perspective_warm->iterations : (r.refinement ? r.refinement->iterations : 0));
 }
 
+// The table rig's start-up window whose affine starts all end at 9.75 px (docs/math.md §D.3); arg 1: with the
+// tag-pose start (0.214 px), 0: without.
+PerspectivePlanarProblem TableColdWindow() {
+  const io::Observations obs = io::ReadObservations(std::string(RIGRECON_SOURCE_DIR) +
+                                                    "/tests/data/planar/table_cold_window.json");
+  PerspectivePlanarProblem p;
+  p.observations = BuildPlanarProblem(obs).problem;
+  p.tag_size = 0.2;
+  const auto intrinsics = IntrinsicsOf(obs);
+  for (const auto& c : p.observations.cameras) p.intrinsics.push_back(intrinsics.at(c.id));
+  return p;
+}
+
+void BM_ColdWindow(benchmark::State& state) {
+  const PerspectivePlanarProblem p = TableColdWindow();
+  PerspectivePlanarOptions o;
+  o.try_tag_start = state.range(0) == 1;
+  PerspectivePlanarSolution s;
+  PerspectivePlanarSummary sum;
+  for (auto _ : state) {
+    SolvePerspectivePlanarMotion(p, o, &s, &sum);
+    benchmark::DoNotOptimize(s.angle.data());
+  }
+  state.counters["rms_px"] = sum.rms_px;
+}
+
+void BM_TagPoseStart(benchmark::State& state) {
+  const PerspectivePlanarProblem p = TableColdWindow();
+  PlanarMotionProblem normalised;
+  std::string why;
+  UndistortTracks(p, &normalised, &why);
+  PerspectivePlanarSolution s;
+  for (auto _ : state) {
+    if (!TagPoseStart(normalised, p.tag_size, &s, &why)) state.SkipWithError(why.c_str());
+    benchmark::DoNotOptimize(s.angle.data());
+  }
+}
+
+BENCHMARK(BM_ColdWindow)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TagPoseStart)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PerspectiveRefine)->Arg(0)->Arg(10)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LiveWindow)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PerspectiveSolve)->Unit(benchmark::kMillisecond)->Iterations(3);

@@ -191,8 +191,10 @@ TEST(PerspectiveService, ReanchoredEstimatePosesTheTrajectoryAgain) {
 
 // The same start-up with the tag-pose start (docs/math.md §D.3): the first (cold) window is at the noise floor,
 // nothing is re-anchored, and the estimate is far closer to the truth than the re-anchored one above (measured:
-// camera orientation 0.075 deg, position 12.6 mm, trajectory 4.4 mm; the re-anchored one: 0.25 deg, 2.5 m, 240 mm
-// with a reprojection RMS of 0.26 px -- a per-camera gauge gone wrong that the RMS does not show).
+// camera orientation 0.042 deg, position 9.3 mm, trajectory 0.5 mm, RMS 0.319 px; the re-anchored one: 0.25 deg,
+// 2.5 m, 240 mm with a reprojection RMS of 0.26 px -- a per-camera gauge gone wrong that the RMS does not show).
+// The trajectory's frames are posed again with the final cameras at the end (Trajectory::Repose); before, they
+// kept the poses of the first windows' cameras: trajectory 4.4 mm, RMS 0.568 px with every window at 0.23 px.
 TEST(PerspectiveService, TagPoseStartSolvesTheFirstWindowOfTheStartUp) {
   synth::SynthOptions so = synth::PresetOptions("table");
   so.duration_s = 8;
@@ -214,7 +216,8 @@ TEST(PerspectiveService, TagPoseStartSolvesTheFirstWindowOfTheStartUp) {
   ASSERT_TRUE(run.errors.valid) << run.errors.message;
   EXPECT_LT(run.errors.camera_orientation_max_deg, 0.3);
   EXPECT_LT(run.errors.camera_position_max, 0.05);  // m
-  EXPECT_LT(run.errors.t_rms, 0.01);                // m
+  EXPECT_LT(run.errors.t_rms, 0.002);               // m
+  EXPECT_LT(run.estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
 }
 
 // The same rig rendered with camera clock offsets of tens of ms that the service is not told: the live estimate is

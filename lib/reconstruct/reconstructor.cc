@@ -270,6 +270,14 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
   if (rig_cfg_.reconstruct.warm_start && job->options.refine) {
     job->options.initial = WarmStartFromRig(rig_.model, window_.history(), sel.indices, context_);
   }
+  // While the clock offsets in use are still unverified (live estimation on, no estimate yet), a window's frames
+  // may be up to reconstruct.clock.max_offset_us apart and its warm RMS above the 2 px warm gate: kept warm up to
+  // the merge gate instead of a cold multi-start (four in a row before the first estimate, 0.25-0.35 s each, in a
+  // table run with offsets of +-40 ms untold), since the estimate that follows restarts the reconstruction anyway.
+  if (rig_cfg_.reconstruct.clock.estimate && !clocks_.verified()) {
+    job->options.perspective_max_warm_rms_px =
+        std::max(job->options.perspective_max_warm_rms_px, rig_cfg_.reconstruct.merge_max_rms_px);
+  }
   job->window_utime = window_.newest().utime;
   job->newest_exposure_utime = window_.newest().newest_exposure_utime;
   job->after_finish = finished_;

@@ -44,6 +44,13 @@ planar::PerspectivePlanarSolution TruthAtPublishedFrames(const synth::SynthOptio
   return planar::TruthToPerspectiveSolution(gt);
 }
 
+// Windows solved cold (not refined from the rig estimate: planar::PlanarPipeline's warm-start message).
+int ColdWindows(const MemorySink& sink) {
+  int cold = 0;
+  for (const planar_motion_t& m : sink.planar) cold += m.message.find("refined from the rig estimate") == std::string::npos;
+  return cold;
+}
+
 TEST(PerspectiveService, TableRigReplayGivesAPerspectiveEstimateOfEveryCamera) {
   synth::SynthOptions so = synth::PresetOptions("table");
   so.duration_s = 6;
@@ -262,6 +269,10 @@ TEST(PerspectiveService, TableRigWithUntoldClockOffsets) {
   EXPECT_LT(e.camera_position_max, 0.010);
   EXPECT_LT(e.t_rms, 0.003);
   EXPECT_LT(estimate.rms_px, 1.2 * std::sqrt(2.0) * so.observation_noise_px);
+  // Two cold (multi-start) windows: the first, and the first after the clock restart. The windows in between run
+  // on clocks tens of ms apart, above the 2 px warm gate, and stay warm while the offsets are unverified (live,
+  // a cold window costs 0.25-0.35 s: bench/RESULTS.md, session 23).
+  EXPECT_EQ(ColdWindows(sink), 2);
 }
 
 // Offsets beyond the synchroniser's tolerance (reconstruct.sync_tolerance_us, 40 ms): before the first estimate

@@ -273,7 +273,8 @@ std::shared_ptr<Reconstructor::PlanarJob> Reconstructor::PreparePlanar(const Key
   // While the clock offsets in use are still unverified (live estimation on, no estimate yet), a window's frames
   // may be up to reconstruct.clock.max_offset_us apart and its warm RMS above the 2 px warm gate: kept warm up to
   // the merge gate instead of a cold multi-start (four in a row before the first estimate, 0.25-0.35 s each, in a
-  // table run with offsets of +-40 ms untold), since the estimate that follows restarts the reconstruction anyway.
+  // table run with offsets of +-40 ms untold), since the estimate that follows restarts the reconstruction anyway
+  // (docs/math.md §D.3 "Warm start").
   if (rig_cfg_.reconstruct.clock.estimate && !clocks_.verified()) {
     job->options.perspective_max_warm_rms_px =
         std::max(job->options.perspective_max_warm_rms_px, rig_cfg_.reconstruct.merge_max_rms_px);

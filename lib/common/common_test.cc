@@ -17,6 +17,16 @@ TEST(RecentSamples, NearestRankPercentiles) {
   EXPECT_EQ(s.Percentile(100), 4.0);
 }
 
+TEST(NearestRankPercentile, OfAVector) {
+  EXPECT_EQ(NearestRankPercentile({}, 99), 0.0);
+  std::vector<double> v;
+  for (int i = 174; i >= 1; --i) v.push_back(i);  // 1..174, descending
+  EXPECT_EQ(NearestRankPercentile(v, 99), 173.0);  // ceil(0.99 * 174) = 173rd: the second-slowest
+  EXPECT_EQ(NearestRankPercentile(v, 50), 87.0);
+  EXPECT_EQ(NearestRankPercentile(v, 0), 1.0);
+  EXPECT_EQ(NearestRankPercentile(v, 100), 174.0);
+}
+
 TEST(Time, ClocksAdvance) {
   const int64_t a = MonotonicUtime();
   const int64_t b = MonotonicUtime();

@@ -6,6 +6,9 @@
 
 namespace rigrecon {
 
+// Nearest-rank percentile p in [0, 100] of `values` (taken by value: partially reordered); 0 when empty.
+double NearestRankPercentile(std::vector<double> values, double p);
+
 class RecentSamples {
  public:
   explicit RecentSamples(std::size_t capacity = 256);

@@ -492,7 +492,7 @@ void Reconstructor::Finish(bool solve_pending) {
   // The final estimate's trajectory: the frames the history still holds posed again with the final cameras
   // (trajectory.h; their poses were made with the estimate of their time, the first windows' the least accurate).
   if (!rig_.model.empty()) {
-    stats_.trajectory_reposed = trajectory_.Repose(window_.history(), rig_.model, context_.camera_ids);
+    trajectory_.Repose(window_.history(), rig_.model, context_.camera_ids);
   }
   sink_->OnStatus(MakeStatus("stopping"));
 }

@@ -90,7 +90,6 @@ struct ReconstructorStats {
   int64_t refplane_skipped = 0;    // async: a due reference-plane solve skipped, the previous one still running
   int64_t windows_held = 0;        // async: frames at which a due window waited for the running solve because the
                                    // rig had no estimate to start it warm (Reconstructor::SolveWindow)
-  int64_t trajectory_reposed = 0;  // Finish: trajectory poses made again with the final estimate (trajectory.h)
   std::vector<double> solve_ms;   // wall clock per planar window (selection + solve + merge), in order
   std::vector<double> solve_cpu_ms;  // the same on the CPU clock of the threads doing it (robust on a shared machine)
   std::vector<double> refplane_ms;   // wall clock per reference-plane solve (assembly + solve)

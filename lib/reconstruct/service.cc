@@ -13,6 +13,7 @@
 #include "bus/log_reader.h"
 #include "common/check.h"
 #include "common/logging.h"
+#include "common/percentiles.h"
 #include "common/time.h"
 #include "io/json_util.h"
 
@@ -183,22 +184,16 @@ int RunLive(const config::RigConfig& rig, const LiveOptions& options, PlanarWind
   rec.Finish(/*solve_pending=*/false);
   close(sfd);
   const planar::PlanarResult est = rec.RigEstimate();
-  std::vector<double> solve = rec.stats().solve_ms;
-  std::vector<double> solve_cpu = rec.stats().solve_cpu_ms;
-  std::sort(solve.begin(), solve.end());
-  std::sort(solve_cpu.begin(), solve_cpu.end());
-  auto pct_of = [](const std::vector<double>& v, double p) {
-    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p / 100 * v.size()))];
-  };
-  auto pct = [&](double p) { return pct_of(solve, p); };
+  const std::vector<double>& solve = rec.stats().solve_ms;
+  const std::vector<double>& solve_cpu = rec.stats().solve_cpu_ms;
   log->info("stopped: {} synchronised frames, {} windows ({} OK, {} superseded before solving), {} reference-plane "
             "solves ({} skipped busy), final estimate {}; latency exposure->publish p50 {:.1f} ms p99 {:.1f} ms; "
             "window time p50 {:.1f} ms p99 {:.1f} ms, its CPU time on the loop and planar worker threads p50 {:.1f} ms "
             "p99 {:.1f} ms (the solver's helper threads not counted)",
             rec.stats().synced_frames, rec.stats().windows, rec.stats().windows_ok, rec.stats().windows_superseded,
             rec.stats().refplane_solves, rec.stats().refplane_skipped, planar::StatusName(est.status),
-            rec.stats().latency_ms.Percentile(50), rec.stats().latency_ms.Percentile(99), pct(50), pct(99),
-            pct_of(solve_cpu, 50), pct_of(solve_cpu, 99));
+            rec.stats().latency_ms.Percentile(50), rec.stats().latency_ms.Percentile(99), NearestRankPercentile(solve, 50),
+            NearestRankPercentile(solve, 99), NearestRankPercentile(solve_cpu, 50), NearestRankPercentile(solve_cpu, 99));
   if (!options.out_json.empty()) {
     io::WriteTextFile(options.out_json, PlanarResultJson(est, false));
     log->info("wrote {}", options.out_json);
